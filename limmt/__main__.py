@@ -1,0 +1,3 @@
+from limmt.cli import main
+
+main()

@@ -1,0 +1,253 @@
+"""The ``limmt`` command line. Data goes to stdout (a table, or JSON with ``--json``); progress and messages go to
+stderr. A user error exits with code 2 and a short message; ``--debug`` shows the traceback instead."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+import limmt
+from limmt.errors import LimmtError, SpecError
+from limmt.plugins import get_plugin_manager, get_registry
+
+out = Console(soft_wrap=True)
+err = Console(stderr=True)
+
+
+class ListingGroup(click.Group):
+    """A group that, run bare, lists its commands and exits 0 (Click's default is an error exit)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, invoke_without_command=True, no_args_is_help=False, **kwargs)
+
+    def invoke(self, ctx: click.Context) -> Any:
+        if not ctx.protected_args and not ctx.args:
+            click.echo(ctx.get_help())
+            return None
+        return super().invoke(ctx)
+
+
+class LimmtGroup(ListingGroup):
+    """The root group: turns a ``LimmtError`` into a message and exit code 2 unless ``--debug`` is given."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except LimmtError as error:
+            if ctx.params.get("debug"):
+                raise
+            # A spec error is already one located line per problem.
+            click.echo(str(error) if isinstance(error, SpecError) else f"Error: {error}", err=True)
+            ctx.exit(2)
+
+
+def json_option(f: Any) -> Any:
+    return click.option("json_", "--json", is_flag=True, help="Print JSON instead of a table.")(f)
+
+
+def print_json(data: Any) -> None:
+    click.echo(json.dumps(data, indent=2, default=str))
+
+
+@click.group(cls=LimmtGroup)
+@click.version_option(limmt.__version__, prog_name="limmt")
+@click.option("--debug", is_flag=True, help="Show tracebacks instead of one-line errors.")
+def cli(debug: bool) -> None:
+    """Curate humanoid motion data for whole-body motion tracking (the LIMMT pipeline)."""
+
+
+# ------------------------------------------------------------------------------------------------------ corpus
+
+
+@cli.group(cls=ListingGroup)
+def corpus() -> None:
+    """Create, inspect and check corpus stores."""
+
+
+@corpus.command("import")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--out", "store", required=True, type=click.Path(path_type=Path),
+              help="The corpus store to create or append to.")
+@click.option("--format", "format_name", help="Read every file as this format instead of detecting it.")
+@click.option("--robot", "robot_name", default="g1", show_default=True, help="The robot the motions drive.")
+@click.option("--source", help="Dataset label for the clips (default: each file's format name).")
+@click.option("--split", default="train", show_default=True, help="Split label for the clips.")
+@click.option("--strict", is_flag=True, help="Stop at the first bad file and keep nothing of this import.")
+@json_option
+def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None, robot_name: str,
+                  source: str | None, split: str, strict: bool, json_: bool) -> None:
+    """Import motion files and folders (searched recursively) into a corpus store.
+
+    A file that cannot be read is reported with its reason and skipped; the other files are imported. Motions the
+    store already holds are not added twice, so re-running an interrupted import finishes it.
+    """
+    from limmt.formats.importer import import_files
+    from limmt.robot import load_robot
+
+    with Progress(TextColumn("[bold]Importing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TextColumn("{task.description}"), console=err, transient=True) as progress:
+        task = progress.add_task("", total=None)
+
+        def advance(path: Path, done: int, total: int) -> None:
+            progress.update(task, completed=done, total=total, description=path.name)
+
+        report = import_files(
+            paths, store, registry=get_registry(), robot=load_robot(robot_name), format_name=format_name,
+            source=source, split=split, strict=strict, on_file=advance,
+            provenance={"command": "limmt " + " ".join(sys.argv[1:])},
+        )
+    if json_:
+        print_json(report.to_json())
+    else:
+        err.print(f"Imported {report.clips_added} clips ({report.frames_added} frames) from {report.files} files "
+                  f"into {store}" + (f"; {report.clips_skipped} already there" if report.clips_skipped else "")
+                  + (f"; ignored {report.ignored} files no format reads" if report.ignored else ""))
+        for path, reason in report.failures:
+            err.print(f"[red]failed[/red] {path}: {reason}", highlight=False)
+        if report.failures:
+            err.print(f"{len(report.failures)} files failed.")
+    if report.failures:
+        sys.exit(1)
+
+
+def _open(store: Path) -> Any:
+    from limmt.formats.corpus import Corpus
+
+    return Corpus.open(store)
+
+
+@corpus.command("info")
+@click.argument("store", type=click.Path(path_type=Path))
+@json_option
+def corpus_info(store: Path, json_: bool) -> None:
+    """Summarise a corpus: clips, frames, duration, frame rates, sources, columns and selections."""
+    summary = _open(store).summary()
+    if json_:
+        print_json(summary)
+        return
+    table = Table(show_header=False, box=None)
+    table.add_row("store", summary["path"])
+    table.add_row("format", f"limmt corpus {summary['format_version']} ({summary['kind']}: {summary['robot']})")
+    table.add_row("clips", f"{summary['clips']:,}")
+    table.add_row("frames", f"{summary['frames']:,}")
+    table.add_row("duration", f"{summary['duration_s'] / 3600:.2f} h ({summary['duration_s']:.1f} s)")
+    table.add_row("fps", ", ".join(f"{fps} ({n} clips)" for fps, n in summary["fps"].items()) or "-")
+    table.add_row("sources", ", ".join(f"{s} ({n})" for s, n in summary["sources"].items()) or "-")
+    table.add_row("columns", "\n".join(f"{c['path']} {tuple(c['shape'])} {c['dtype']}"
+                                       for c in summary["columns"]) or "-")
+    table.add_row("selections", "\n".join(f"{s['name']} ({s['size']} clips)" for s in summary["selections"]) or "-")
+    out.print(table)
+
+
+@corpus.command("ls")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--limit", type=click.IntRange(min=0), help="Show at most this many clips.")
+@json_option
+def corpus_ls(store: Path, limit: int | None, json_: bool) -> None:
+    """List clips, one row each, with every per-clip scalar column in the store."""
+    corpus = _open(store)
+    count = corpus.n_clips if limit is None else min(limit, corpus.n_clips)
+    fields = {name: corpus.clip_column(name)[:count] for name in ("clip_id", "name", "source", "fps", "length")}
+    for column in corpus.columns():
+        if len(column.shape) == 1 and column.shape[0] == corpus.n_clips:
+            fields[column.path] = corpus.read_column(column.path)[:count]
+    listed = {name: values.tolist() for name, values in fields.items()}
+    rows = [dict(zip(listed, values)) for values in zip(*listed.values())]
+    if json_:
+        print_json(rows)
+        return
+    table = Table(*fields)
+    for row in rows:
+        table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row.values()))
+    out.print(table)
+    if count < corpus.n_clips:
+        err.print(f"{count} of {corpus.n_clips} clips shown")
+
+
+@corpus.command("validate")
+@click.argument("store", type=click.Path(path_type=Path))
+@json_option
+def corpus_validate(store: Path, json_: bool) -> None:
+    """Check a store: clip table against frames, finite values, unit quaternions, joint count. Exit 1 on problems."""
+    from limmt.formats.validate import validate_corpus
+
+    corpus = _open(store)
+    problems = validate_corpus(corpus)
+    if json_:
+        print_json({"store": str(store), "ok": not problems, "problems": problems})
+    elif problems:
+        err.print(f"{store}: {len(problems)} problems", highlight=False)
+        for problem in problems:
+            click.echo(f"  {problem}")
+    else:
+        err.print(f"{store}: sound ({corpus.n_clips} clips, {corpus.n_frames} frames)", highlight=False)
+    if problems:
+        sys.exit(1)
+
+
+# ------------------------------------------------------------------------------------------------------ plugins
+
+
+@cli.command("plugins")
+@json_option
+def plugins(json_: bool) -> None:
+    """List the registered components: name, kind, plugin, package and version."""
+    rows = [{"name": c.name, "kind": c.kind, "plugin": c.plugin, "package": c.package, "version": c.version,
+             "description": c.description} for c in get_registry().components()]
+    if json_:
+        print_json(rows)
+        return
+    table = Table("kind", "name", "package", "version", "description")
+    for row in rows:
+        table.add_row(row["kind"], row["name"], row["package"], row["version"], row["description"])
+    out.print(table)
+
+
+# ------------------------------------------------------------------------------------------------------ spec
+
+
+@cli.group(cls=ListingGroup)
+def spec() -> None:
+    """Check spec files and print their schema."""
+
+
+@spec.command("validate")
+@click.argument("file", type=click.Path(path_type=Path))
+def spec_validate(file: Path) -> None:
+    """Check a spec file; print every problem as FILE:LINE:COL: message and exit 2, or exit 0 when valid."""
+    from limmt.spec import load_spec
+
+    load_spec(file)
+    err.print(f"{file}: valid", highlight=False)
+
+
+@spec.command("schema")
+def spec_schema() -> None:
+    """Print the JSON Schema of spec files, for the plugins installed now."""
+    from limmt.spec import spec_json_schema
+
+    print_json(spec_json_schema())
+
+
+def _add_plugin_commands(group: click.Group) -> None:
+    pm = get_plugin_manager()
+    for impl in pm.hook.register_commands.get_hookimpls():
+        package, version = pm.origins.get(impl.plugin_name, ("(unknown)", ""))
+        try:
+            impl.function(cli=group)
+        except Exception as error:  # a plugin's broken command must not take the CLI down
+            pm.fail(impl.plugin_name, package, version, error)
+
+
+_add_plugin_commands(cli)
+
+
+def main() -> None:
+    cli(prog_name="limmt")

@@ -1,0 +1,565 @@
+"""The limmt corpus: one Zarr v3 store per corpus, every clip's frames back to back.
+
+Layout (format 1.0)::
+
+    zarr.json              attrs: format, format_version, kind, robot {name, joint_names}, n_clips, n_frames,
+                           provenance [...]
+    frames/qpos            (F, 7 + ndof) float32, chunked along frames only, sharded, Blosc-zstd with shuffle
+    clips/<column>         (N,) one row per clip: clip_id, name, source, split, file, fps, start, length,
+                           missing_joints
+    <group>/.../<name>     derived per-clip columns, (N,) or (N, D), e.g. scores/physics/s_phy, embeddings/pae
+    selections/<name>      sorted clip indices
+
+``n_clips`` and ``n_frames`` in the root attributes are the commit point: a writer first writes frames and clip rows
+past the committed end, then moves the counts. A reader trusts only the counts, so an interrupted writer leaves the
+store exactly as its last commit left it.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+import zarr
+from zarr.codecs import BloscCodec
+
+import limmt
+from limmt.errors import CorpusError, CorpusVersionError, LimmtError
+from limmt.formats.clip import Clip
+from limmt.formats.lock import WriterLock
+from limmt.formats.producer import Producer
+from limmt.robot import RobotSpec, load_robot
+
+FORMAT = "limmt-corpus"
+FORMAT_VERSION = "1.0"
+
+FRAME_CHUNK = 8192
+"""Frames per compressed chunk: the unit a read decodes (1.2 MB of G1 qpos)."""
+FRAMES_PER_SHARD = FRAME_CHUNK * 64
+"""Frames per shard file: the unit of storage, so a million clips are a few thousand files."""
+CLIP_CHUNK = 65536
+"""Rows per chunk of the per-clip columns."""
+
+STRING = np.dtypes.StringDType()
+CLIP_COLUMNS: dict[str, Any] = {
+    "clip_id": STRING,
+    "name": STRING,
+    "source": STRING,
+    "split": STRING,
+    "file": STRING,
+    "fps": np.float64,
+    "start": np.int64,
+    "length": np.int64,
+    "missing_joints": STRING,
+}
+"""The columns of ``clips/``, each (N,)."""
+
+RESERVED_GROUPS = ("frames", "clips", "selections")
+
+_FLOAT_CODEC = BloscCodec(cname="zstd", clevel=3, shuffle="shuffle")
+
+
+@dataclass(frozen=True)
+class ColumnInfo:
+    """A derived per-clip column: its path in the store, shape, dtype and producer attributes."""
+
+    path: str
+    shape: tuple[int, ...]
+    dtype: str
+    producer: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class SelectionInfo:
+    """A named selection: how many clips it holds and who made it."""
+
+    name: str
+    size: int
+    producer: dict[str, Any]
+
+
+class Corpus:
+    """A corpus store on disk. Open with :meth:`open` or :meth:`create`; write clips through :meth:`writer`."""
+
+    def __init__(self, path: Path, root: zarr.Group) -> None:
+        self.path = path
+        self._root = root
+        self._lock = WriterLock(path)
+        self._columns: dict[str, np.ndarray] = {}
+        self._attrs: dict[str, Any] = dict(root.attrs)
+
+    # ----------------------------------------------------------------------------------------------- opening
+
+    @classmethod
+    def create(cls, path: str | Path, robot: RobotSpec, *, provenance: dict[str, Any] | None = None) -> Corpus:
+        """Create an empty robot corpus at ``path``, which must not exist yet."""
+        path = Path(path)
+        if path.exists():
+            raise CorpusError(f"{path} already exists; open it to append, or choose a new path")
+        with WriterLock(path):
+            root = zarr.open_group(path, mode="w-", zarr_format=3)
+            root.create_array(
+                "frames/qpos", shape=(0, robot.nq), dtype=np.float32, chunks=(FRAME_CHUNK, robot.nq),
+                shards=(FRAMES_PER_SHARD, robot.nq), compressors=_FLOAT_CODEC,
+            )
+            for name, dtype in CLIP_COLUMNS.items():
+                _create_column(root, f"clips/{name}", (0,), dtype)
+            root.attrs.put({
+                "format": FORMAT,
+                "format_version": FORMAT_VERSION,
+                "kind": "robot",
+                "robot": {"name": robot.name, "joint_names": list(robot.joint_names)},
+                "n_clips": 0,
+                "n_frames": 0,
+                "provenance": [_provenance_record("create", provenance)],
+            })
+        return cls(path, root)
+
+    @classmethod
+    def open(cls, path: str | Path, *, writable: bool = False) -> Corpus:
+        """Open an existing store, checking that it is a limmt corpus this version can read."""
+        path = Path(path)
+        if not (path / "zarr.json").is_file():
+            what = "does not exist" if not path.exists() else "is not a Zarr v3 store (no zarr.json)"
+            raise CorpusError(f"{path} {what}; create a corpus with `limmt corpus import FILES --out {path}`")
+        try:
+            root = zarr.open_group(path, mode="r+" if writable else "r", zarr_format=3)
+        except (ValueError, OSError, KeyError) as error:
+            raise CorpusError(f"{path}: cannot open the Zarr store: {error}") from error
+        attrs = root.attrs
+        if attrs.get("format") != FORMAT:
+            raise CorpusError(f"{path} is a Zarr store but not a limmt corpus (format is {attrs.get('format')!r})")
+        _check_version(path, str(attrs.get("format_version", "")))
+        return cls(path, root)
+
+    @classmethod
+    def open_or_create(cls, path: str | Path, robot: RobotSpec, **kwargs: Any) -> Corpus:
+        """Open ``path`` for writing if it exists (checking it is for ``robot``), else create it."""
+        if Path(path).exists():
+            corpus = cls.open(path, writable=True)
+            if tuple(corpus.joint_names) != robot.joint_names:
+                raise CorpusError(f"{path} holds clips of robot {corpus.robot_name!r} with other joints than "
+                                  f"{robot.name!r}")
+            return corpus
+        return cls.create(path, robot, **kwargs)
+
+    # ----------------------------------------------------------------------------------------------- metadata
+
+    def refresh(self) -> None:
+        """Re-read the root attributes and forget cached columns (another writer may have committed)."""
+        self._root = zarr.open_group(self.path, mode="r+" if not self._root.read_only else "r", zarr_format=3)
+        self._attrs = dict(self._root.attrs)
+        self._columns.clear()
+
+    @property
+    def attrs(self) -> dict[str, Any]:
+        return self._attrs
+
+    @property
+    def format_version(self) -> str:
+        return str(self._attrs["format_version"])
+
+    @property
+    def kind(self) -> str:
+        return str(self._attrs["kind"])
+
+    @property
+    def robot_name(self) -> str:
+        return str(self._attrs["robot"]["name"])
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self._attrs["robot"]["joint_names"])
+
+    @property
+    def robot(self) -> RobotSpec:
+        """The installed robot spec this corpus was written for."""
+        robot = load_robot(self.robot_name)
+        if robot.joint_names != tuple(self.joint_names):
+            raise CorpusError(f"{self.path}: its joint names differ from the installed {self.robot_name} spec")
+        return robot
+
+    @property
+    def n_clips(self) -> int:
+        return int(self._attrs["n_clips"])
+
+    @property
+    def n_frames(self) -> int:
+        return int(self._attrs["n_frames"])
+
+    @property
+    def provenance(self) -> list[dict[str, Any]]:
+        return list(self._attrs.get("provenance", []))
+
+    def __len__(self) -> int:
+        return self.n_clips
+
+    def __repr__(self) -> str:
+        return f"Corpus({str(self.path)!r}, clips={self.n_clips}, frames={self.n_frames})"
+
+    def clip_column(self, name: str) -> np.ndarray:
+        """One ``clips/`` column, (N,), read once and cached."""
+        if name not in CLIP_COLUMNS:
+            raise LimmtError(f"unknown clip column {name!r}; choose one of: {', '.join(CLIP_COLUMNS)}")
+        if name not in self._columns:
+            self._columns[name] = self._root[f"clips/{name}"][: self.n_clips]
+        return self._columns[name]
+
+    def index_of(self, clip: str | int) -> int:
+        """The row index of a clip given by index, clip_id or name."""
+        if isinstance(clip, (int, np.integer)):
+            if not -self.n_clips <= clip < self.n_clips:
+                raise LimmtError(f"{self.path}: clip index {clip} out of range (the corpus has {self.n_clips} clips)")
+            return int(clip) % self.n_clips
+        for column in ("clip_id", "name"):
+            hits = np.flatnonzero(self.clip_column(column) == clip)
+            if hits.size:
+                return int(hits[0])
+        raise LimmtError(f"{self.path}: no clip with id or name {clip!r}")
+
+    # ----------------------------------------------------------------------------------------------- reading
+
+    @property
+    def _frames(self) -> zarr.Array:
+        return self._root["frames/qpos"]
+
+    def _clip_at(self, index: int, qpos: np.ndarray) -> Clip:
+        missing = str(self.clip_column("missing_joints")[index])
+        return Clip(
+            name=str(self.clip_column("name")[index]),
+            fps=float(self.clip_column("fps")[index]),
+            qpos=qpos,
+            source=str(self.clip_column("source")[index]),
+            split=str(self.clip_column("split")[index]),
+            file=str(self.clip_column("file")[index]),
+            missing_joints=tuple(missing.split(",")) if missing else (),
+        )
+
+    def read_clip(self, clip: str | int) -> Clip:
+        """One clip, by index, clip_id or name."""
+        index = self.index_of(clip)
+        start = int(self.clip_column("start")[index])
+        length = int(self.clip_column("length")[index])
+        return self._clip_at(index, self._frames[start : start + length])
+
+    def read_clips(self, indices: Sequence[int] | np.ndarray) -> list[Clip]:
+        """Many clips by index, in the order given; neighbouring clips are fetched in one read."""
+        return list(self.iter_clips(indices))
+
+    def iter_clips(self, indices: Sequence[int] | np.ndarray | None = None,
+                   block_frames: int = FRAMES_PER_SHARD) -> Iterator[Clip]:
+        """Yield clips (all, or ``indices`` in the order given), reading frames in blocks of about ``block_frames``.
+
+        Clips whose frames lie close together are served from one read, so a full pass decodes each chunk once.
+        """
+        order = np.arange(self.n_clips) if indices is None else np.asarray(indices, dtype=np.int64)
+        if order.size and (order.min() < 0 or order.max() >= self.n_clips):
+            raise LimmtError(f"{self.path}: clip index out of range (the corpus has {self.n_clips} clips)")
+        starts = self.clip_column("start")[order]
+        ends = starts + self.clip_column("length")[order]
+        i = 0
+        while i < order.size:
+            # Serve the run of requested clips that fits in one block from a single read; only one block is alive.
+            lo, hi, j = int(starts[i]), int(ends[i]), i + 1
+            while j < order.size and starts[j] >= lo and ends[j] - lo <= block_frames:
+                hi = max(hi, int(ends[j]))
+                j += 1
+            block = self._frames[lo:hi]
+            for k in range(i, j):
+                yield self._clip_at(int(order[k]), block[starts[k] - lo : ends[k] - lo])
+            i = j
+
+    # ----------------------------------------------------------------------------------------------- writing
+
+    def writer(self, *, provenance: dict[str, Any] | None = None) -> CorpusWriter:
+        """A writer that appends clips; holds the store's lock until closed. Use as a context manager."""
+        self._require_writable()
+        return CorpusWriter(self, provenance)
+
+    def _require_writable(self) -> None:
+        if self._root.read_only:
+            raise CorpusError(f"{self.path} was opened read-only; open it with writable=True to change it")
+
+    def _commit(self, **attrs: Any) -> None:
+        self._root.attrs.update(attrs)
+        self._attrs.update(attrs)
+        self._columns.clear()
+
+    def add_provenance(self, action: str, details: dict[str, Any] | None = None) -> None:
+        """Append a record (action, limmt version, time, details) to the store's provenance list."""
+        self._require_writable()
+        with self._lock:
+            self.refresh()
+            self._commit(provenance=[*self.provenance, _provenance_record(action, details)])
+
+    def write_column(self, path: str, values: np.ndarray | Sequence[Any], producer: Producer) -> None:
+        """Store a derived per-clip column (replacing one at the same path).
+
+        Args:
+            path: ``group/name`` or deeper, e.g. ``scores/physics/s_phy``; not under frames/, clips/, selections/.
+            values: (N,) or (N, D) with N the number of clips; numbers, booleans or strings.
+            producer: the plugin, version and config that computed it.
+        """
+        self._require_writable()
+        parts = _check_column_path(path)
+        values = np.asarray(values)
+        if values.dtype.kind in "OU":
+            values = values.astype(STRING)
+        if values.dtype.kind not in "biufT":
+            raise LimmtError(f"column {path!r}: values must be numbers, booleans or strings, not {values.dtype}")
+        if values.ndim not in (1, 2) or values.shape[0] != self.n_clips:
+            raise LimmtError(f"column {path!r}: expected shape ({self.n_clips},) or ({self.n_clips}, D) — one row "
+                             f"per clip — got {values.shape}")
+        with self._lock:
+            array = _create_column(self._root, "/".join(parts), values.shape, values.dtype, overwrite=True)
+            array[...] = values
+            array.attrs.put({"producer": producer.model_dump(), "n_clips": self.n_clips})
+
+    def read_column(self, path: str) -> np.ndarray:
+        """A derived column, (N,) or (N, D)."""
+        _check_column_path(path)
+        try:
+            node = self._root[path]
+        except KeyError:
+            choices = [c.path for c in self.columns()]
+            raise LimmtError(f"{self.path} has no column {path!r}; columns: {', '.join(choices) or '(none)'}") from None
+        return node[...]
+
+    def columns(self) -> list[ColumnInfo]:
+        """Every derived per-clip column, sorted by path."""
+        found = []
+        for name, node in self._root.members(max_depth=None):
+            if isinstance(node, zarr.Array) and name.split("/")[0] not in RESERVED_GROUPS:
+                found.append(ColumnInfo(name, tuple(node.shape), str(node.dtype), dict(node.attrs.get("producer", {}))))
+        return sorted(found, key=lambda c: c.path)
+
+    def write_selection(self, name: str, indices: Iterable[int], producer: Producer) -> None:
+        """Store a named selection of clips (replacing one of the same name); kept sorted and unique."""
+        self._require_writable()
+        _check_column_path(f"selections/{name}")
+        if "/" in name:
+            raise LimmtError(f"selection name {name!r} may not contain '/'")
+        chosen = np.unique(np.asarray(list(indices), dtype=np.int64))
+        if chosen.size and (chosen[0] < 0 or chosen[-1] >= self.n_clips):
+            raise LimmtError(f"selection {name!r}: clip indices must lie in [0, {self.n_clips}), "
+                             f"got {chosen[0]}..{chosen[-1]}")
+        with self._lock:
+            array = _create_column(self._root, f"selections/{name}", chosen.shape, np.int64, overwrite=True)
+            array[...] = chosen
+            array.attrs.put({"producer": producer.model_dump(), "n_clips": self.n_clips})
+
+    def read_selection(self, name: str) -> np.ndarray:
+        """The sorted clip indices of a selection."""
+        try:
+            return self._root[f"selections/{name}"][...]
+        except KeyError:
+            choices = [s.name for s in self.selections()]
+            raise LimmtError(f"{self.path} has no selection {name!r}; selections: "
+                             f"{', '.join(choices) or '(none)'}") from None
+
+    def selections(self) -> list[SelectionInfo]:
+        if "selections" not in self._root:
+            return []
+        group = self._root["selections"]
+        return sorted(
+            (SelectionInfo(name, int(node.shape[0]), dict(node.attrs.get("producer", {})))
+             for name, node in group.arrays()),
+            key=lambda s: s.name,
+        )
+
+    # ----------------------------------------------------------------------------------------------- summary
+
+    def summary(self) -> dict[str, Any]:
+        """What ``limmt corpus info`` shows; reads metadata and the small per-clip columns, never frames."""
+        fps = self.clip_column("fps")
+        lengths = self.clip_column("length")
+        fps_values, fps_counts = np.unique(fps, return_counts=True)
+        sources, source_counts = np.unique(self.clip_column("source"), return_counts=True)
+        return {
+            "path": str(self.path),
+            "format_version": self.format_version,
+            "kind": self.kind,
+            "robot": self.robot_name,
+            "clips": self.n_clips,
+            "frames": self.n_frames,
+            "duration_s": float(np.sum(lengths / fps)) if self.n_clips else 0.0,
+            "fps": {_number_key(v): int(c) for v, c in zip(fps_values, fps_counts)},
+            "sources": {str(s): int(c) for s, c in zip(sources, source_counts)},
+            "columns": [{"path": c.path, "shape": list(c.shape), "dtype": c.dtype, "producer": c.producer}
+                        for c in self.columns()],
+            "selections": [{"name": s.name, "size": s.size, "producer": s.producer} for s in self.selections()],
+        }
+
+
+class CorpusWriter:
+    """Appends clips to a corpus in shard-sized writes, committing after each; see the module docstring.
+
+    Leaving the ``with`` block commits what was appended, also when the block raised (so an interrupted import keeps
+    every clip it finished); call :meth:`abort` first to drop everything this writer added instead.
+    """
+
+    def __init__(self, corpus: Corpus, provenance: dict[str, Any] | None) -> None:
+        self.corpus = corpus
+        self._provenance = provenance
+        self._open = False
+
+    def __enter__(self) -> CorpusWriter:
+        corpus = self.corpus
+        corpus._lock.acquire()
+        try:
+            corpus.refresh()
+            self._nq = corpus._frames.shape[1]
+            self._start_clips = corpus.n_clips
+            self._start_frames = corpus.n_frames
+            self._known_ids = set(corpus.clip_column("clip_id").tolist())
+        except BaseException:
+            corpus._lock.release()
+            raise
+        self._written = self._start_frames  # frames on disk, committed or not
+        self._end = self._start_frames  # frames appended so far
+        self._buffer: list[np.ndarray] = []
+        self._rows: list[dict[str, Any]] = []  # appended clips not yet committed
+        self.added = 0
+        self.skipped = 0
+        self._open = True
+        return self
+
+    def append(self, clip: Clip) -> bool:
+        """Append a clip; returns ``False`` (and stores nothing) when the store already holds the same motion."""
+        if not self._open:
+            raise CorpusError("append() outside the writer's `with` block")
+        if clip.qpos.shape[1] != self._nq:
+            raise LimmtError(f"clip {clip.name!r} has {clip.qpos.shape[1]} qpos columns; the corpus "
+                             f"{self.corpus.path} stores {self._nq}")
+        clip_id = clip.content_id
+        if clip_id in self._known_ids:
+            self.skipped += 1
+            return False
+        self._known_ids.add(clip_id)
+        self._rows.append({
+            "clip_id": clip_id, "name": clip.name, "source": clip.source, "split": clip.split, "file": clip.file,
+            "fps": clip.fps, "start": self._end, "length": clip.length,
+            "missing_joints": ",".join(clip.missing_joints),
+        })
+        self._buffer.append(clip.qpos)
+        self._end += clip.length
+        self.added += 1
+        boundary = self._end - self._end % FRAMES_PER_SHARD
+        if boundary > self._written:
+            self._write_frames(boundary)
+        return True
+
+    def _write_frames(self, upto: int) -> None:
+        """Write buffered frames up to absolute frame ``upto`` and commit the clips that now lie on disk."""
+        frames = self.corpus._frames
+        data = np.concatenate(self._buffer) if len(self._buffer) > 1 else self._buffer[0]
+        count = upto - self._written
+        if frames.shape[0] < upto:
+            frames.resize((upto, self._nq))
+        frames[self._written : upto] = data[:count]
+        self._written = upto
+        self._buffer = [data[count:]] if count < data.shape[0] else []
+        done = [row for row in self._rows if row["start"] + row["length"] <= upto]
+        if done:
+            self._commit_rows(done)
+            self._rows = self._rows[len(done):]
+
+    def _commit_rows(self, rows: list[dict[str, Any]]) -> None:
+        root = self.corpus._root
+        first = self.corpus.n_clips
+        for name, dtype in CLIP_COLUMNS.items():
+            array = root[f"clips/{name}"]
+            array.resize((first + len(rows),))
+            array[first:] = np.array([row[name] for row in rows], dtype=dtype)
+        last = rows[-1]
+        self.corpus._commit(n_clips=first + len(rows), n_frames=last["start"] + last["length"])
+
+    def abort(self) -> None:
+        """Drop every clip this writer added, committed or not, restoring the store as it was opened."""
+        self._buffer, self._rows = [], []
+        self._end = self._written = self._start_frames
+        self.corpus._commit(n_clips=self._start_clips, n_frames=self._start_frames)
+        self._truncate()
+        self.added = 0
+
+    def _truncate(self) -> None:
+        """Cut arrays back to the committed counts, discarding anything an interrupted writer left past them."""
+        root, corpus = self.corpus._root, self.corpus
+        if root["frames/qpos"].shape[0] != corpus.n_frames:
+            root["frames/qpos"].resize((corpus.n_frames, self._nq))
+        for name in CLIP_COLUMNS:
+            if root[f"clips/{name}"].shape[0] != corpus.n_clips:
+                root[f"clips/{name}"].resize((corpus.n_clips,))
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        try:
+            if self._buffer:
+                self._write_frames(self._end)
+            self._truncate()
+            if self.added:
+                details = dict(self._provenance or {})
+                details.update(clips_added=self.added, frames_added=self.corpus.n_frames - self._start_frames)
+                self.corpus._commit(provenance=[*self.corpus.provenance, _provenance_record("append", details)])
+        finally:
+            self._open = False
+            self.corpus._lock.release()
+
+
+# --------------------------------------------------------------------------------------------------- helpers
+
+
+def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: Any,
+                   overwrite: bool = False) -> zarr.Array:
+    chunks = (CLIP_CHUNK, *shape[1:])
+    is_string = np.dtype(dtype).kind == "T"
+    with warnings.catch_warnings():
+        # Variable-length strings are not yet in the Zarr v3 core spec; zarr-python reads and writes them fine.
+        warnings.filterwarnings("ignore", message=".*not part of the Zarr format 3 specification.*")
+        return root.create_array(
+            path, shape=shape, dtype=str if is_string else dtype, chunks=chunks, overwrite=overwrite,
+            compressors=None if is_string else BloscCodec(cname="zstd", clevel=3, shuffle="shuffle"),
+        )
+
+
+def _check_column_path(path: str) -> list[str]:
+    parts = path.split("/")
+    if len(parts) < 2 or any(not p or not all(ch.isalnum() or ch in "_-.=" for ch in p) for p in parts):
+        raise LimmtError(f"column path {path!r} must be group/name (letters, digits, _-.=), e.g. scores/physics/s_phy")
+    if parts[0] in ("frames", "clips"):
+        raise LimmtError(f"column path {path!r}: frames/ and clips/ belong to the corpus itself")
+    return parts
+
+
+def _check_version(path: Path, found: str) -> None:
+    try:
+        major, minor = (int(p) for p in found.split("."))
+    except ValueError:
+        raise CorpusError(f"{path}: unreadable format_version {found!r}") from None
+    ours_major, ours_minor = (int(p) for p in FORMAT_VERSION.split("."))
+    if major > ours_major:
+        raise CorpusVersionError(
+            f"{path} is corpus format {found}, newer than this limmt {limmt.__version__} reads "
+            f"({ours_major}.x); upgrade limmt (`pip install --upgrade limmt`) to read it"
+        )
+    if major < ours_major:
+        raise CorpusVersionError(f"{path} is corpus format {found}; this limmt reads {ours_major}.x only")
+    if minor > ours_minor:
+        warnings.warn(f"{path} is corpus format {found}, newer than {FORMAT_VERSION}; fields added since are ignored",
+                      stacklevel=3)
+
+
+def _provenance_record(action: str, details: dict[str, Any] | None) -> dict[str, Any]:
+    return {"action": action, "limmt": limmt.__version__, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **(details or {})}
+
+
+def _number_key(value: float) -> str:
+    """30.0 -> "30", 29.97 -> "29.97": fps values as JSON object keys."""
+    return str(int(value)) if float(value).is_integer() else repr(float(value))

@@ -1,0 +1,67 @@
+"""Finding motion files under the paths a user gives, and choosing the format that reads each."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from limmt.formats.base import MotionFormat
+from limmt.plugins.registry import Registry
+
+
+@dataclass
+class Discovery:
+    """The outcome of looking through the given paths.
+
+    Attributes:
+        files: (path, format) for every file to read, in a stable order.
+        problems: (path, reason) for given paths that cannot be read at all.
+        ignored: files inside given folders that no format reads (READMEs, other data).
+    """
+
+    files: list[tuple[Path, MotionFormat]] = field(default_factory=list)
+    problems: list[tuple[Path, str]] = field(default_factory=list)
+    ignored: int = 0
+
+
+def discover(paths: Iterable[str | Path], registry: Registry, format_name: str | None = None) -> Discovery:
+    """Expand files and folders (recursively) into motion files with their formats.
+
+    With ``format_name`` every file is read as that format; otherwise by suffix, with ``sniff`` deciding among
+    formats that share one. Raises ``UnknownChoiceError`` for a ``format_name`` that is not registered.
+    """
+    formats: list[MotionFormat] = [c.obj for c in registry.components("formats")]
+    forced = registry.get("formats", format_name).obj if format_name else None
+    suffixes = set(forced.suffixes) if forced else {s for f in formats for s in f.suffixes}
+    found = Discovery()
+    seen: set[Path] = set()
+    for given in map(Path, paths):
+        if given.is_dir():
+            candidates = sorted(p for p in given.rglob("*") if p.is_file())
+            readable = [p for p in candidates if p.suffix.lower() in suffixes]
+            found.ignored += len(candidates) - len(readable)
+        elif given.is_file():
+            readable = [given]
+        else:
+            found.problems.append((given, "no such file or folder"))
+            continue
+        for path in readable:
+            if path.resolve() in seen:
+                continue
+            seen.add(path.resolve())
+            fmt = forced or _detect(path, formats)
+            if fmt is None:
+                names = ", ".join(f"{f.name} ({'/'.join(f.suffixes)})" for f in formats)
+                found.problems.append((path, f"no format reads this file; formats: {names}; or pass --format"))
+            else:
+                found.files.append((path, fmt))
+    return found
+
+
+def _detect(path: Path, formats: list[MotionFormat]) -> MotionFormat | None:
+    candidates = [f for f in formats if path.suffix.lower() in f.suffixes]
+    if len(candidates) == 1:
+        # Let the one reader that claims the suffix explain what is wrong with a file that does not sniff right.
+        return candidates[0]
+    return next((f for f in candidates if f.sniff(path)), None)

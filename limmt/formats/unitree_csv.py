@@ -1,0 +1,49 @@
+"""Unitree's G1 CSV motions (the LaFAN1 G1 retargets): no header, 30 fps, one row per frame of
+``root x, y, z (m), root quaternion x, y, z, w, joint angles (rad)`` in the robot's joint order."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from limmt.errors import LimmtError, MotionFileError
+from limmt.formats.base import MotionFormat, clip_from_file
+from limmt.formats.clip import Clip
+from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
+from limmt.robot import ROOT_DIM, RobotSpec
+
+FPS = 30.0
+
+
+class UnitreeCsv(MotionFormat):
+    name = "unitree_csv"
+    suffixes = (".csv",)
+    description = "Unitree G1 CSV: root xyz, quaternion x,y,z,w, joints; 30 fps, no header"
+
+    def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
+        if path.stat().st_size == 0:
+            raise MotionFileError(path, "empty file")
+        try:
+            rows = np.loadtxt(path, delimiter=",", dtype=np.float64, ndmin=2)
+        except ValueError as error:
+            raise MotionFileError(path, f"not a table of numbers: {error}") from None
+        if rows.shape[0] == 0:
+            raise MotionFileError(path, "no rows")
+        joints = rows.shape[1] - ROOT_DIM
+        try:
+            robot.variant_for_dof(joints)
+        except LimmtError:
+            raise MotionFileError(
+                path, f"{rows.shape[1]} columns per row; expected {robot.nq} (root xyz, quaternion x,y,z,w, "
+                      f"{robot.ndof} joints) or a reduced joint set"
+            ) from None
+        return [clip_from_file(path, robot, fps=FPS, root_pos=rows[:, :3], root_quat_wxyz=xyzw_to_wxyz(rows[:, 3:7]),
+                               joints=rows[:, 7:])]
+
+    def write(self, clip: Clip, path: Path, robot: RobotSpec) -> None:
+        if clip.fps != FPS:
+            raise LimmtError(f"{self.name} holds {FPS:g} fps motions only; clip {clip.name!r} is {clip.fps:g} fps")
+        rows = np.concatenate([clip.qpos[:, :3], wxyz_to_xyzw(clip.qpos[:, 3:7]), clip.qpos[:, 7:]], axis=1)
+        # 9 significant digits round-trip every float32 exactly.
+        np.savetxt(path, rows, delimiter=",", fmt="%.9g")

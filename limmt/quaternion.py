@@ -1,0 +1,36 @@
+"""Unit-quaternion helpers for root orientations. Scalar-first (w, x, y, z) unless a name says otherwise."""
+
+from __future__ import annotations
+
+import numpy as np
+
+NORM_TOLERANCE = 1e-3
+"""Largest ``| |q| - 1 |`` a stored root quaternion may have."""
+
+
+def xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
+    """(..., 4) scalar-last to scalar-first."""
+    return q[..., [3, 0, 1, 2]]
+
+
+def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """(..., 4) scalar-first to scalar-last."""
+    return q[..., [1, 2, 3, 0]]
+
+
+def normalize_continuous(q: np.ndarray) -> np.ndarray:
+    """Unit-normalise a (T, 4) quaternion track and flip signs so neighbours lie in the same hemisphere.
+
+    q and -q are the same rotation; trackers and finite differences need the track not to jump between them.
+
+    Raises:
+        ValueError: when a quaternion has (near) zero norm and so names no rotation; the message gives the frame.
+    """
+    norm = np.linalg.norm(q, axis=-1, keepdims=True)
+    bad = np.flatnonzero(norm[:, 0] < 1e-6)
+    if bad.size:
+        raise ValueError(f"root quaternion has zero norm at frame {int(bad[0])}")
+    unit = q / norm
+    flips = np.einsum("ij,ij->i", unit[1:], unit[:-1]) < 0
+    sign = np.concatenate([[1.0], np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)])
+    return unit * sign[:, None].astype(unit.dtype)

@@ -1,0 +1,85 @@
+"""YAML with positions: the plain data of a document plus the line and column of every key and value in it.
+
+Error messages about a spec must point into the file, and PyYAML's constructed objects have lost their marks, so
+this module builds the data itself from PyYAML's composed node tree and keeps a mark per path on the way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+Loc = tuple[Any, ...]
+"""Where a value sits in the document: mapping keys and list indices from the top, ``()`` for the top itself."""
+
+Problem = tuple[int, int, str]
+"""``(line, column, message)``, 1-based."""
+
+
+@dataclass
+class Document:
+    """A parsed YAML document.
+
+    Attributes:
+        data: the document as plain Python values (``None`` for an empty document or a syntax error).
+        keys: ``(line, column)`` of each path's key; a list item's is that of the item itself.
+        values: ``(line, column)`` of each path's value.
+        problems: syntax errors and duplicate keys, each at its position.
+    """
+
+    data: Any = None
+    keys: dict[Loc, tuple[int, int]] = field(default_factory=dict)
+    values: dict[Loc, tuple[int, int]] = field(default_factory=dict)
+    problems: list[Problem] = field(default_factory=list)
+
+
+def _mark(mark: yaml.Mark) -> tuple[int, int]:
+    return mark.line + 1, mark.column + 1
+
+
+def parse(text: str) -> Document:
+    """Parse one YAML document (safe tags only), recording positions and collecting duplicate keys.
+
+    A syntax error gives a document with no data and a single problem at the parser's mark.
+    """
+    doc = Document()
+    loader = yaml.SafeLoader(text)
+    try:
+        root = loader.get_single_node()
+        if root is not None:
+            doc.keys[()] = doc.values[()] = _mark(root.start_mark)
+            doc.data = _build(loader, root, (), doc)
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        line, col = _mark(mark) if mark else (1, 1)
+        return Document(problems=[(line, col, error.problem or error.context or str(error))])
+    finally:
+        loader.dispose()
+    return doc
+
+
+def _build(loader: yaml.SafeLoader, node: yaml.Node, path: Loc, doc: Document) -> Any:
+    if isinstance(node, yaml.MappingNode):
+        result: dict[Any, Any] = {}
+        for key_node, value_node in node.value:
+            key = loader.construct_object(key_node, deep=True)
+            where = _mark(key_node.start_mark)
+            if not isinstance(key, Hashable):
+                doc.problems.append((*where, "a key must be a plain value, not a list or mapping"))
+            elif key in result:
+                doc.problems.append((*where, f"duplicate key {key!r}"))
+            else:
+                doc.keys[path + (key,)] = where
+                doc.values[path + (key,)] = _mark(value_node.start_mark)
+                result[key] = _build(loader, value_node, path + (key,), doc)
+        return result
+    if isinstance(node, yaml.SequenceNode):
+        items = []
+        for index, item in enumerate(node.value):
+            doc.keys[path + (index,)] = doc.values[path + (index,)] = _mark(item.start_mark)
+            items.append(_build(loader, item, path + (index,), doc))
+        return items
+    return loader.construct_object(node, deep=True)
