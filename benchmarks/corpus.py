@@ -277,6 +277,9 @@ def main(argv: list[str] | None = None) -> int:
         say(f"note: {robot_note}")
     say(f"synthetic data check (batch 0): {check_synthetic(synth)}")
     table = Table()
+    notes: list[str] = []
+    if robot_note:
+        notes.append(robot_note)
 
     try:
         # ------------------------------------------------------------------------------------------ 1-2. write
@@ -371,7 +374,8 @@ def main(argv: list[str] | None = None) -> int:
                       cli_median < GOAL_INFO_S)
         else:
             say(f"  CLI skipped: {cli_note}")
-            table.add("info: CLI end to end", f"skipped ({cli_note})"[:90], f"< {GOAL_INFO_S} s", None)
+            notes.append(f"CLI `python -m limmt corpus info` skipped: {cli_note}")
+            table.add("info: CLI end to end", "skipped (see notes)", f"< {GOAL_INFO_S} s", None)
         table.add("info: python start + import limmt.formats.corpus", f"{import_s:.3f} s", "(part of the CLI time)")
 
         # ------------------------------------------------------------------------------------------ 4. random reads
@@ -438,6 +442,7 @@ def main(argv: list[str] | None = None) -> int:
             diag = [f"diagnostics failed: {type(error).__name__}: {error}"]
         for line in diag:
             say(f"  diag: {line}")
+        notes.extend(f"random-read diagnostic: {line}" for line in diag)
         del corpus
 
         # ------------------------------------------------------------------------------------------ 5. sequential
@@ -450,7 +455,9 @@ def main(argv: list[str] | None = None) -> int:
             baseline[first : first + q.shape[0] * args.frames] = q.reshape(-1, robot.nq)
         baseline.flush()
         del baseline, q
-        say(f"  {npy.stat().st_size / MB:.1f} MB in {perf() - t0:.1f} s")
+        npy_write_s = perf() - t0
+        npy_sync_s = fsync_files([npy])  # so that no write-back overlaps the timed passes
+        say(f"  {npy.stat().st_size / MB:.1f} MB in {npy_write_s:.1f} s (incl. generation), fsync {npy_sync_s:.1f} s")
         files = store_files(store)
         if args.cold:
             mode = "cold: the benchmark's own files evicted (posix_fadvise DONTNEED) before each pass"
@@ -495,6 +502,45 @@ def main(argv: list[str] | None = None) -> int:
             npy_times.append(npy_pass())
             say(f"  pass {r + 1}: iter_clips {zarr_times[-1]:.2f} s ({raw_bytes / MB / zarr_times[-1]:.0f} MB/s), "
                 f"np.load {npy_times[-1]:.2f} s ({raw_bytes / MB / npy_times[-1]:.0f} MB/s)")
+        try:  # diagnostics: the decode ceiling of the store's codec, and a whole-shard read without iter_clips
+            import numcodecs
+
+            frames = Corpus.open(store)._frames
+            blosc = frames.compressors[0]
+            n = min(FRAMES_PER_SHARD, n_frames_total)
+            t0 = perf()
+            block = frames[0:n]
+            shard_s = perf() - t0
+            chunk = np.ascontiguousarray(block[: frames.chunks[0]])
+            codec = numcodecs.Blosc(cname=str(blosc.cname.value), clevel=int(blosc.clevel),
+                                    shuffle=numcodecs.Blosc.SHUFFLE if "shuffle" in str(blosc.shuffle) else 0,
+                                    typesize=4)
+            encoded = codec.encode(chunk)
+            ts = []
+            for _ in range(10):
+                t0 = perf()
+                codec.decode(encoded)
+                ts.append(perf() - t0)
+            lz4 = numcodecs.Blosc(cname="lz4", clevel=5, shuffle=numcodecs.Blosc.SHUFFLE, typesize=4)
+            lz4_encoded = lz4.encode(chunk)
+            lz4_ts = []
+            for _ in range(10):
+                t0 = perf()
+                lz4.decode(lz4_encoded)
+                lz4_ts.append(perf() - t0)
+            diag = [
+                f"one frames[] read of {n} frames (a shard) from a held array: {block.nbytes / MB / shard_s:.0f} MB/s",
+                f"numcodecs Blosc-{blosc.cname.value} level {blosc.clevel} decode of one chunk, main thread: "
+                f"{chunk.nbytes / MB / min(ts):.0f} MB/s, compressed to {len(encoded) / chunk.nbytes:.3f}",
+                f"(for comparison) Blosc-lz4 level 5 + shuffle on the same chunk: decode "
+                f"{chunk.nbytes / MB / min(lz4_ts):.0f} MB/s, compressed to {len(lz4_encoded) / chunk.nbytes:.3f}",
+            ]
+            del block, frames
+        except Exception as error:  # noqa: BLE001 - diagnostics are optional
+            diag = [f"diagnostics failed: {type(error).__name__}: {error}"]
+        for line in diag:
+            say(f"  diag: {line}")
+        notes.extend(f"sequential diagnostic: {line}" for line in diag)
         zarr_best, npy_best = min(zarr_times), min(npy_times)
         ratio = npy_best / zarr_best
         table.add(f"sequential iter_clips, best of {args.repeats} ({'cold' if args.cold else 'warm'})",
@@ -508,6 +554,10 @@ def main(argv: list[str] | None = None) -> int:
         say(f"\nresults ({args.clips} clips x {args.frames} frames, raw qpos {raw_bytes / MB:.1f} MB; "
             f"sequential reads {mode})")
         table.print()
+        if notes:
+            say("\nnotes:")
+            for note in notes:
+                say(f"  - {note}")
     finally:
         if args.keep:
             say(f"\nkept: {store} and {npy}")

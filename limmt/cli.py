@@ -18,7 +18,7 @@ from limmt.errors import LimmtError, SpecError
 from limmt.plugins import get_plugin_manager, get_registry
 
 out = Console(soft_wrap=True)
-err = Console(stderr=True)
+err = Console(stderr=True, soft_wrap=True)
 
 
 class ListingGroup(click.Group):
@@ -28,10 +28,10 @@ class ListingGroup(click.Group):
         super().__init__(*args, invoke_without_command=True, no_args_is_help=False, **kwargs)
 
     def invoke(self, ctx: click.Context) -> Any:
-        if not ctx.protected_args and not ctx.args:
+        result = super().invoke(ctx)
+        if ctx.invoked_subcommand is None:
             click.echo(ctx.get_help())
-            return None
-        return super().invoke(ctx)
+        return result
 
 
 class LimmtGroup(ListingGroup):

@@ -30,7 +30,8 @@ def normalize_continuous(q: np.ndarray) -> np.ndarray:
     bad = np.flatnonzero(norm[:, 0] < 1e-6)
     if bad.size:
         raise ValueError(f"root quaternion has zero norm at frame {int(bad[0])}")
-    unit = q / norm
+    # Leave quaternions that are unit to float32 precision as they are, so a stored track re-imports bit-identical.
+    unit = q / np.where(np.abs(norm - 1.0) < 1e-6, 1.0, norm)
     flips = np.einsum("ij,ij->i", unit[1:], unit[:-1]) < 0
     sign = np.concatenate([[1.0], np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)])
     return unit * sign[:, None].astype(unit.dtype)

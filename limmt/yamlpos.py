@@ -55,23 +55,36 @@ def parse(text: str) -> Document:
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         line, col = _mark(mark) if mark else (1, 1)
-        return Document(problems=[(line, col, error.problem or error.context or str(error))])
+        message = " ".join(filter(None, (error.problem, error.context and f"({error.context})"))) or str(error)
+        return Document(problems=[(line, col, message)])
     finally:
         loader.dispose()
     return doc
 
 
+_PLAIN = {yaml.MappingNode: "tag:yaml.org,2002:map", yaml.SequenceNode: "tag:yaml.org,2002:seq"}
+
+
 def _build(loader: yaml.SafeLoader, node: yaml.Node, path: Loc, doc: Document) -> Any:
+    # Collections are built here, not by PyYAML's constructor, so their tags would pass unchecked otherwise.
+    if type(node) in _PLAIN and node.tag != _PLAIN[type(node)]:
+        doc.problems.append((*_mark(node.start_mark), f"unsupported tag {node.tag!r}"))
     if isinstance(node, yaml.MappingNode):
+        own = {id(k) for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge"}
+        loader.flatten_mapping(node)  # `<<: *defaults` puts the anchored entries ahead of the mapping's own
         result: dict[Any, Any] = {}
+        own_keys: set[Any] = set()
         for key_node, value_node in node.value:
             key = loader.construct_object(key_node, deep=True)
             where = _mark(key_node.start_mark)
             if not isinstance(key, Hashable):
                 doc.problems.append((*where, "a key must be a plain value, not a list or mapping"))
-            elif key in result:
+            elif key in own_keys:
                 doc.problems.append((*where, f"duplicate key {key!r}"))
             else:
+                # A later entry overrides a merged one silently, as YAML's merge keys mean it to.
+                if id(key_node) in own:
+                    own_keys.add(key)
                 doc.keys[path + (key,)] = where
                 doc.values[path + (key,)] = _mark(value_node.start_mark)
                 result[key] = _build(loader, value_node, path + (key,), doc)

@@ -415,6 +415,9 @@ class CorpusWriter:
         try:
             corpus.refresh()
             self._nq = corpus._frames.shape[1]
+            # Write whole shards (the store's own, whatever this version's default): a partial one costs a
+            # read-modify-write of the shard file.
+            self._shard = corpus._frames.shards[0]
             self._start_clips = corpus.n_clips
             self._start_frames = corpus.n_frames
             self._known_ids = set(corpus.clip_column("clip_id").tolist())
@@ -450,7 +453,7 @@ class CorpusWriter:
         self._buffer.append(clip.qpos)
         self._end += clip.length
         self.added += 1
-        boundary = self._end - self._end % FRAMES_PER_SHARD
+        boundary = self._end - self._end % self._shard
         if boundary > self._written:
             self._write_frames(boundary)
         return True

@@ -22,7 +22,7 @@ class Discovery:
 
     files: list[tuple[Path, MotionFormat]] = field(default_factory=list)
     problems: list[tuple[Path, str]] = field(default_factory=list)
-    ignored: int = 0
+    ignored: set[Path] = field(default_factory=set)
 
 
 def discover(paths: Iterable[str | Path], registry: Registry, format_name: str | None = None) -> Discovery:
@@ -40,7 +40,7 @@ def discover(paths: Iterable[str | Path], registry: Registry, format_name: str |
         if given.is_dir():
             candidates = sorted(p for p in given.rglob("*") if p.is_file())
             readable = [p for p in candidates if p.suffix.lower() in suffixes]
-            found.ignored += len(candidates) - len(readable)
+            found.ignored.update(p.resolve() for p in candidates if p.suffix.lower() not in suffixes)
         elif given.is_file():
             readable = [given]
         else:

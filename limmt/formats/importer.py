@@ -63,7 +63,7 @@ def import_files(
         LimmtError: in strict mode, for the first bad file (nothing of this import is kept).
     """
     found = discover(paths, registry, format_name)
-    report = ImportReport(store=str(store), files=len(found.files), ignored=found.ignored,
+    report = ImportReport(store=str(store), files=len(found.files), ignored=len(found.ignored),
                           failures=[(str(p), r) for p, r in found.problems])
     if strict and report.failures:
         raise LimmtError(f"{report.failures[0][0]}: {report.failures[0][1]}")

@@ -39,7 +39,7 @@ class PluginFailure:
     error: str
 
     def __str__(self) -> str:
-        return f"plugin {self.plugin!r} ({self.package} {self.version}) skipped: {self.error}"
+        return f"plugin {self.plugin!r} ({self.package} {self.version}) failed: {self.error}"
 
 
 class LimmtPluginManager(pluggy.PluginManager):
@@ -77,7 +77,7 @@ class LimmtPluginManager(pluggy.PluginManager):
         if os.environ.get("LIMMT_STRICT_PLUGINS") == "1":
             raise PluginError(str(failure)) from error
         self.failures.append(failure)
-        print(f"limmt: {failure}", file=sys.stderr)
+        print(f"limmt: {failure} (skipped; LIMMT_STRICT_PLUGINS=1 makes this fatal)", file=sys.stderr)
 
     @property
     def registry(self) -> Registry:
@@ -91,8 +91,9 @@ class LimmtPluginManager(pluggy.PluginManager):
         taken: dict[tuple[str, str], Component] = {}
         for kind in KINDS:
             hook = getattr(self.hook, f"register_{kind}")
-            # Oldest registration first, so built-ins keep their names when a plugin reuses one.
-            for impl in reversed(hook.get_hookimpls()):
+            # get_hookimpls() lists the oldest registration first, so built-ins keep their names when a plugin
+            # reuses one.
+            for impl in hook.get_hookimpls():
                 package, version = self.origins.get(impl.plugin_name, ("(unknown)", ""))
                 batch: list[Component] = []
 

@@ -1,0 +1,298 @@
+"""The spec: one YAML file that says what ``limmt apply`` does, checked against the components plugins registered.
+
+A stage names its component with ``type:``; the stage's other keys are validated by that component's pydantic
+``Config``. The model is built from the registry at validation time, so a plugin's options are checked exactly as the
+built-ins' are, and every problem in a file is reported at once, each at its line and column::
+
+    corpus:
+      store: runs/demo.zarr
+      source: {type: files, paths: [data/*.csv], format: unitree_csv}
+    score: {type: physics, threshold: 90}
+    select:
+      main: {type: wfps, ratio: auto}
+    export:
+      - {type: beyondmimic_npz, out: out/main, selection: main}
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from types import UnionType
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    WithJsonSchema,
+    create_model,
+    field_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from limmt import yamlpos
+from limmt.errors import LimmtError, PluginError, SpecError, UnknownChoiceError
+from limmt.plugins import get_registry
+from limmt.plugins.registry import KIND_SINGULAR, Component, Registry
+
+STAGE_KINDS = {"score": "scorers", "embed": "embedders", "select": "samplers", "track": "trackers"}
+"""The registry kind whose components each stage's ``type:`` names."""
+
+_OWN = "spec"
+"""Error type of the messages this module writes itself; pydantic's own get the key prepended."""
+_OWN_AT_TYPE = "spec_type"
+"""Same, but reported at the mapping's ``type:`` value rather than at the mapping."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class FilesSource(_Strict):
+    """Ingest motion files: glob patterns, read as ``format`` (``auto``: by suffix and sniffing)."""
+
+    type: Literal["files"]
+    paths: list[str] = Field(min_length=1)
+    format: str = "auto"
+    source: str | None = Field(default=None, description="dataset label stored with each clip")
+    split: str = "train"
+    strict: bool = Field(default=False, description="fail on the first unreadable file instead of skipping it")
+
+
+class CorpusSection(_Strict):
+    """The corpus store every stage reads and writes, and where its clips come from."""
+
+    store: Path
+    source: FilesSource | None = None
+
+
+class LocalExecutor(_Strict):
+    """Run on this machine; ``workers`` processes (default: one per CPU)."""
+
+    type: Literal["local"]
+    workers: int | None = Field(default=None, ge=1)
+
+
+class Export(_Strict):
+    """Write a selection (all kept clips when ``selection`` is not given) to ``out`` in format ``type``."""
+
+    type: str
+    out: Path
+    selection: str | None = None
+
+    @field_validator("selection")
+    @classmethod
+    def _known_selection(cls, value: str | None, info: ValidationInfo) -> str | None:
+        # The spec's own `select` keys come in the validation context: a field cannot see its parent's siblings.
+        names = (info.context or {}).get("selections")
+        if value is not None and names is not None and value not in names:
+            hint = f"choose one of: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
+            raise _error(f"unknown selection {value!r}; {hint}")
+        return value
+
+
+class Spec(_Strict):
+    """A validated spec. ``spec_model`` subclasses it per registry; stage fields then hold component configs."""
+
+    corpus: CorpusSection
+    executor: LocalExecutor | None = None
+    score: BaseModel | None = None
+    embed: BaseModel | None = None
+    select: dict[str, BaseModel] | None = None
+    export: list[Export] | None = None
+    track: BaseModel | None = None
+
+
+def _error(message: str, kind: str = _OWN) -> PydanticCustomError:
+    # Passed as context, since pydantic would read braces in the message itself as placeholders.
+    return PydanticCustomError(kind, "{message}", {"message": message})
+
+
+def _none_registered(plural: str) -> str:
+    return f"no {plural} are registered; install a plugin that provides one"
+
+
+def _choice(what: str, plural: str, names: list[str], also: tuple[str, ...] = ()) -> Any:
+    """A string that must be one of ``also`` or of the registered ``names``."""
+    allowed = [*also, *names]
+
+    def check(value: str) -> str:
+        if value in allowed:
+            return value
+        raise _error(str(UnknownChoiceError(what, value, allowed)) if names else _none_registered(plural))
+
+    schema = {"type": "string", "enum": allowed} if allowed else {"not": {}}
+    return Annotated[str, AfterValidator(check), WithJsonSchema(schema)]
+
+
+def _tagged(what: str, plural: str, models: dict[str, type[BaseModel]]) -> Any:
+    """A mapping whose ``type:`` picks the model that validates it, with messages that name ``what``."""
+    choices = ", ".join(sorted(models))
+
+    def check(value: Any) -> Any:
+        # Checked before pydantic's discriminated union, whose own messages do not list the choices.
+        if not models:
+            raise _error(_none_registered(plural))
+        if not isinstance(value, dict):
+            raise _error(f"expected a mapping with a 'type' key naming the {what}; choose one of: {choices}")
+        if "type" not in value:
+            raise _error(f"missing key 'type' naming the {what}; choose one of: {choices}")
+        if not isinstance(value["type"], str) or value["type"] not in models:
+            raise _error(str(UnknownChoiceError(f"{what} type", value["type"], models)), _OWN_AT_TYPE)
+        return value
+
+    if not models:
+        return Annotated[Any, BeforeValidator(check), WithJsonSchema({"not": {}})]
+    return Annotated[Union[tuple(models.values())], Field(discriminator="type"), BeforeValidator(check)]  # noqa: UP007
+
+
+def _config_model(component: Component) -> type[BaseModel]:
+    """The component's ``Config`` with a ``type: Literal[name]`` field added."""
+    base = getattr(component.obj, "Config", None) or _Strict
+    if not (isinstance(base, type) and issubclass(base, BaseModel)):
+        raise PluginError(f"{KIND_SINGULAR[component.kind]} {component.name!r} of plugin {component.plugin!r}: "
+                          f"`Config` must be a pydantic BaseModel, got {base!r}")
+    return create_model(f"{KIND_SINGULAR[component.kind]}.{component.name}", __base__=base,
+                        type=(Literal[component.name], ...))
+
+
+def spec_model(registry: Registry | None = None) -> type[Spec]:
+    """The ``Spec`` subclass that validates stages against ``registry`` (default: the process-wide one)."""
+    if registry is None:
+        registry = get_registry()
+    formats = registry.names("formats")
+    stages = {key: _tagged(KIND_SINGULAR[kind], kind, {c.name: _config_model(c) for c in registry.components(kind)})
+              for key, kind in STAGE_KINDS.items()}
+    sampler = stages["select"]
+    files = create_model("FilesSource", __base__=FilesSource,
+                         format=(_choice("format", "formats", formats, ("auto",)), "auto"))
+    corpus = create_model("CorpusSection", __base__=CorpusSection,
+                          source=(_tagged("source", "sources", {"files": files}) | None, None))
+    export = create_model("Export", __base__=Export, type=(_choice("format", "formats", formats), ...))
+    return create_model(
+        "Spec", __base__=Spec, corpus=(corpus, ...),
+        executor=(_tagged("executor", "executors", {"local": LocalExecutor}) | None, None),
+        score=(stages["score"] | None, None), embed=(stages["embed"] | None, None),
+        select=(dict[str, sampler] | None, None), export=(list[export] | None, None),
+        track=(stages["track"] | None, None))
+
+
+def spec_json_schema(registry: Registry | None = None) -> dict[str, Any]:
+    """The JSON Schema of a spec, with the components and options ``registry`` provides."""
+    return spec_model(registry).model_json_schema()
+
+
+def load_spec(path: str | Path, registry: Registry | None = None) -> Spec:
+    """Read and validate the spec file ``path``.
+
+    Raises:
+        LimmtError: the file cannot be read.
+        SpecError: every problem in the file, each with its line and column.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise LimmtError(f"spec file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise LimmtError(f"cannot read spec file {path}: {error}") from None
+    return parse_spec(text, path, registry)
+
+
+def parse_spec(text: str, path: str | Path = "<spec>", registry: Registry | None = None) -> Spec:
+    """Validate the spec in ``text``; ``path`` names it in errors. Raises ``SpecError`` with every problem."""
+    doc = yamlpos.parse(text)
+    problems = list(doc.problems)
+    if doc.data is None and not problems:
+        problems.append((1, 1, "the spec is empty; expected a mapping with at least a 'corpus' key"))
+    elif doc.data is not None and not isinstance(doc.data, dict):
+        problems.append((1, 1, f"the top level must be a mapping of stages, not a {type(doc.data).__name__}"))
+    elif isinstance(doc.data, dict):
+        model = spec_model(registry)
+        select = doc.data.get("select")
+        # A `select` that is not a mapping is reported on its own; selections cannot then be checked.
+        names = [] if select is None else list(select) if isinstance(select, dict) else None
+        try:
+            spec = model.model_validate(doc.data, context={"selections": names})
+        except ValidationError as error:
+            problems += [_locate(model, doc, e) for e in error.errors()]
+        else:
+            if not problems:
+                return spec
+    raise SpecError(path, sorted(set(problems)))
+
+
+def _locate(model: type[Spec], doc: yamlpos.Document, error: Any) -> yamlpos.Problem:
+    """The position and message of one pydantic error."""
+    loc = tuple(error["loc"]) + (("type",) if error["type"] == _OWN_AT_TYPE else ())
+    path: yamlpos.Loc = ()
+    node, skipped, label = doc.data, False, ""
+    for part in loc:
+        # After a tagged value pydantic's loc has the tag, which is no key of the YAML; skip it once.
+        if isinstance(node, dict) and not skipped and node.get("type") == part:
+            skipped = True
+            continue
+        if path + (part,) not in doc.values:
+            break  # a missing key: report it at the mapping that lacks it
+        label += f"[{part}]" if isinstance(node, list) else f".{part}" if label else str(part)
+        path, node, skipped = path + (part,), node[part], False
+    at_key = error["type"] == "extra_forbidden" or isinstance(node, dict)
+    line, col = (doc.keys if at_key else doc.values)[path]
+    if error["type"] in (_OWN, _OWN_AT_TYPE):
+        message = error["msg"]
+    elif error["type"] == "missing":
+        message = f"missing required key {loc[-1]!r}"
+    elif error["type"] == "extra_forbidden":
+        message = _unknown_key(loc[-1], _model_at(model, loc[:-1]))
+    else:
+        message = f"{label}: {error['msg']}" if label else error["msg"]
+    return line, col, message
+
+
+def _unknown_key(key: Any, model: type[BaseModel] | None) -> str:
+    if model is None:
+        return f"unknown key {key!r}"
+    valid = [field.alias or name for name, field in model.model_fields.items()]
+    close = difflib.get_close_matches(str(key), valid, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown key {key!r}{hint}; valid keys: {', '.join(valid)}"
+
+
+def _unwrap(tp: Any) -> Any:
+    """``tp`` without ``Annotated`` metadata and without ``None`` among its union members."""
+    while True:
+        if get_origin(tp) is Annotated:
+            tp = get_args(tp)[0]
+        elif get_origin(tp) in (Union, UnionType) and type(None) in get_args(tp):
+            members = tuple(a for a in get_args(tp) if a is not type(None))
+            tp = members[0] if len(members) == 1 else Union[members]  # noqa: UP007
+        else:
+            return tp
+
+
+def _tag(tp: Any) -> Any:
+    """The ``Literal`` value of a model's ``type`` field, if it has one."""
+    field = getattr(tp, "model_fields", {}).get("type")
+    values = get_args(field.annotation) if field is not None else ()
+    return values[0] if values else None
+
+
+def _model_at(tp: Any, loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The model that validates the value at pydantic's ``loc`` below ``tp``."""
+    for part in loc:
+        tp = _unwrap(tp)
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            field = tp.model_fields.get(part)
+            tp = tp if field is None else field.annotation  # not a field: the tag of a one-member union
+        elif get_origin(tp) in (Union, UnionType):  # a tagged union: the tag in `loc` picks the member
+            tp = next((m for m in get_args(tp) if _tag(m) == part), None)
+        else:
+            args = get_args(tp)  # dict values or list items
+            tp = args[-1] if args else None
+    tp = _unwrap(tp)
+    return tp if isinstance(tp, type) and issubclass(tp, BaseModel) else None

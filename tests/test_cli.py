@@ -1,0 +1,137 @@
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import limmt
+from limmt.cli import cli
+from limmt.formats.corpus import Corpus
+from limmt.formats.producer import Producer
+from limmt.testing import make_clip, make_corpus
+
+from .plugin_helpers import BROKEN_IMPORT, GOOD, install_fake_plugin
+
+
+def run(*args, **kwargs):
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False, **kwargs)
+
+
+def limmt_process(*args, env=None):
+    """The real console entry point in a child process, as a user runs it."""
+    return subprocess.run([sys.executable, "-m", "limmt", *map(str, args)], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=120)
+
+
+def test_version_and_bare_groups_list_their_commands():
+    assert run("--version").output.strip() == f"limmt, version {limmt.__version__}"
+    result = run("corpus")
+    assert result.exit_code == 0
+    for command in ("import", "info", "ls", "validate"):
+        assert command in result.output
+
+
+def test_import_then_info_of_the_real_files(shared_data, tmp_path):
+    store = tmp_path / "x.zarr"
+    result = limmt_process("corpus", "import", shared_data / "lafan1_g1_csv", shared_data / "holosoma",
+                           shared_data / "phuma" / "kick_chunk_0000_g1.npy", "--out", store)
+    assert result.returncode == 0, result.stderr
+    assert "Imported 5 clips (19365 frames) from 5 files" in result.stderr
+    info = json.loads(limmt_process("corpus", "info", store, "--json").stdout)
+    assert info["clips"] == 5 and info["frames"] == 7840 + 3945 + 7135 + 325 + 120
+    assert info["fps"] == {"30": 4, "50": 1} and info["kind"] == "robot" and info["robot"] == "g1"
+    assert info["format_version"] == "1.0" and info["columns"] == [] and info["selections"] == []
+    assert info["duration_s"] == pytest.approx((7840 + 3945 + 7135 + 120) / 30 + 325 / 50)
+    again = run("corpus", "import", shared_data / "holosoma", "--out", store, "--json")
+    assert json.loads(again.output)["clips_skipped"] == 1 and Corpus.open(store).n_clips == 5
+
+
+def test_bad_files_are_listed_and_the_rest_imported(tmp_path):
+    (tmp_path / "in").mkdir()
+    fmt = limmt.plugins.get_registry().get("formats", "unitree_csv").obj
+    fmt.write(make_clip(frames=30), tmp_path / "in" / "good.csv", limmt.robot.load_robot())
+    (tmp_path / "in" / "empty.csv").write_text("")
+    result = run("corpus", "import", tmp_path / "in", "--out", tmp_path / "x.zarr")
+    assert result.exit_code == 1
+    assert "Imported 1 clips" in result.stderr and "empty.csv: empty file" in result.stderr
+    assert "1 files failed" in result.stderr
+    strict = run("corpus", "import", tmp_path / "in", "--out", tmp_path / "y.zarr", "--strict")
+    assert strict.exit_code == 2 and "empty.csv: empty file" in strict.stderr
+    assert not (tmp_path / "y.zarr").exists() or Corpus.open(tmp_path / "y.zarr").n_clips == 0
+
+
+def test_user_errors_are_one_line_and_debug_shows_the_traceback(tmp_path):
+    result = run("corpus", "info", tmp_path / "none.zarr")
+    assert result.exit_code == 2 and result.stderr.count("\n") == 1
+    assert result.stderr.startswith("Error: ") and "none.zarr does not exist" in result.stderr
+    unknown = run("corpus", "import", tmp_path, "--out", tmp_path / "x.zarr", "--format", "bvh")
+    assert unknown.exit_code == 2 and "choose one of: beyondmimic_npz, gmr_pkl" in unknown.stderr
+    debug = limmt_process("--debug", "corpus", "info", tmp_path / "none.zarr")
+    assert "Traceback" in debug.stderr and "CorpusError" in debug.stderr
+
+
+def test_ls_lists_clips_with_their_scalar_columns(tmp_path):
+    corpus = make_corpus(tmp_path / "c.zarr", [make_clip(seed=i, frames=30 + i) for i in range(3)])
+    corpus.write_column("scores/physics/s_phy", np.array([95.5, 80.0, 99.0]), Producer(name="p", version="1"))
+    corpus.write_column("embeddings/pae", np.zeros((3, 16)), Producer(name="e", version="1"))
+    rows = json.loads(run("corpus", "ls", tmp_path / "c.zarr", "--json").output)
+    assert [r["length"] for r in rows] == [30, 31, 32]
+    assert rows[0]["scores/physics/s_phy"] == 95.5 and "embeddings/pae" not in rows[0]
+    assert set(rows[0]) == {"clip_id", "name", "source", "fps", "length", "scores/physics/s_phy"}
+    table = run("corpus", "ls", tmp_path / "c.zarr", "--limit", "2")
+    assert "clip_0" in table.output and "clip_2" not in table.output and "2 of 3 clips shown" in table.stderr
+
+
+def test_validate_exit_codes(tmp_path):
+    make_corpus(tmp_path / "c.zarr", [make_clip(seed=0)])
+    assert run("corpus", "validate", tmp_path / "c.zarr").exit_code == 0
+    import zarr
+
+    zarr.open_group(tmp_path / "c.zarr", mode="r+").attrs["n_frames"] = 1000
+    result = run("corpus", "validate", tmp_path / "c.zarr", "--json")
+    report = json.loads(result.output)
+    assert result.exit_code == 1 and report["ok"] is False
+    assert report["problems"] == ["the store says 1000 frames but frames/qpos holds only 60"]
+
+
+def test_plugins_json_lists_the_builtin_formats():
+    rows = json.loads(run("plugins", "--json").output)
+    formats = {r["name"] for r in rows if r["kind"] == "formats" and r["package"] == "limmt"}
+    assert formats == {"unitree_csv", "beyondmimic_npz", "phuma_npy", "gmr_pkl"}
+
+
+def test_a_broken_entry_point_plugin_is_reported_and_the_cli_keeps_working(tmp_path):
+    site = tmp_path / "site"
+    install_fake_plugin(site, "limmt-toy", "limmt_toy", GOOD, version="1.2")
+    install_fake_plugin(site, "limmt-broken", "limmt_broken", BROKEN_IMPORT, version="0.3")
+    env = {"PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    result = limmt_process("plugins", "--json", env=env)
+    assert result.returncode == 0
+    assert "plugin 'limmt_broken' (limmt-broken 0.3) failed: ModuleNotFoundError" in result.stderr
+    rows = json.loads(result.stdout)
+    assert {"name": "toy", "kind": "scorers", "plugin": "limmt_toy", "package": "limmt-toy", "version": "1.2",
+            "description": "Scores every clip 100."} in rows
+    assert limmt_process("toy", env=env).stdout.strip() == "toy command ran"
+
+
+def test_spec_validate_and_schema(tmp_path):
+    good = tmp_path / "good.yaml"
+    good.write_text("corpus:\n  store: out.zarr\n  source: {type: files, paths: [data], format: unitree_csv}\n")
+    result = run("spec", "validate", good)
+    assert result.exit_code == 0 and "valid" in result.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("corpus:\n  stor: out.zarr\n  source: {type: files, paths: [data], format: csv}\nscore: 3\n")
+    result = run("spec", "validate", bad)
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert lines[0] == f"{bad}:1:1: missing required key 'store'"
+    assert lines[1].startswith(f"{bad}:2:3: unknown key 'stor' (did you mean 'store'?)")
+    assert any(line.startswith(f"{bad}:3:") and "unknown format 'csv'" in line for line in lines)
+    assert any(line.startswith(f"{bad}:4:") and "no scorers are registered" in line for line in lines)
+    schema = json.loads(run("spec", "schema").output)
+    assert "corpus" in schema["properties"] and "corpus" in schema["required"]

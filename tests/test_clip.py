@@ -1,0 +1,45 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from limmt.formats.clip import Clip, robot_clip
+from limmt.robot import load_robot
+from limmt.testing import make_clip
+
+ROBOT = load_robot()
+
+
+def test_content_id_is_stable_and_depends_on_motion_and_rate():
+    clip = make_clip(seed=1)
+    same = Clip(name="other name", fps=clip.fps, qpos=clip.qpos.copy())
+    assert clip.content_id == same.content_id
+    assert Clip(name="x", fps=50, qpos=clip.qpos).content_id != clip.content_id
+    moved = clip.qpos.copy()
+    moved[10, 0] += 1e-3
+    assert Clip(name="x", fps=clip.fps, qpos=moved).content_id != clip.content_id
+
+
+def test_clip_checks_its_shape_and_rate():
+    with pytest.raises(ValueError, match="qpos must be"):
+        Clip(name="x", fps=30, qpos=np.zeros((5, 7)))
+    with pytest.raises(ValueError, match="fps must be positive"):
+        Clip(name="x", fps=0, qpos=np.zeros((5, 36)))
+    clip = Clip(name="x", fps=30, qpos=np.zeros((90, 36), dtype=np.float64))
+    assert clip.qpos.dtype == np.float32 and clip.duration_s == 3.0
+
+
+def test_robot_clip_assembles_normalises_and_names_missing_joints():
+    frames = 4
+    quat = np.tile([2.0, 0, 0, 0], (frames, 1))
+    quat[2] *= -1
+    clip = robot_clip(ROBOT, name="x", fps=30, root_pos=np.zeros((frames, 3)), root_quat_wxyz=quat,
+                      joints=np.ones((frames, 23)), source="phuma")
+    np.testing.assert_allclose(clip.qpos[:, 3], 1.0)
+    assert clip.source == "phuma" and len(clip.missing_joints) == 6
+    with pytest.raises(ValueError, match="no frames"):
+        robot_clip(ROBOT, name="x", fps=30, root_pos=np.zeros((0, 3)), root_quat_wxyz=np.zeros((0, 4)),
+                   joints=np.zeros((0, 29)))
+    with pytest.raises(ValueError, match="root position must be \\(T, 3\\)"):
+        robot_clip(ROBOT, name="x", fps=30, root_pos=np.zeros((2, 2)), root_quat_wxyz=quat[:2],
+                   joints=np.zeros((2, 29)))

@@ -1,0 +1,249 @@
+"""Tests of limmt.spec: loading, validation against a registry, and located error messages."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+from pydantic import BaseModel
+
+import limmt
+from limmt.errors import LimmtError, SpecError
+from limmt.plugins.manager import build_plugin_manager, set_plugin_manager
+from limmt.plugins.registry import Registry
+from limmt.spec import load_spec, parse_spec, spec_json_schema
+
+
+class FakeScorer:
+    name = "fake"
+
+    class Config(BaseModel, extra="forbid"):
+        threshold: float = 90
+
+
+class PlainScorer:
+    """A scorer without options."""
+
+    name = "plain"
+
+
+class FakeSampler:
+    name = "wfps"
+
+    class Config(BaseModel, extra="forbid"):
+        alpha: float = 0.99
+
+
+class FakePlugin:
+    @limmt.hookimpl
+    def register_scorers(register):
+        register(FakeScorer)
+        register(PlainScorer)
+
+    @limmt.hookimpl
+    def register_samplers(register):
+        register(FakeSampler)
+
+
+@pytest.fixture
+def registry() -> Registry:
+    pm = build_plugin_manager(load_entrypoints=False)
+    pm.register(FakePlugin, name="fake-plugin")
+    return pm.registry
+
+
+def problems(text: str, registry: Registry, tmp_path: Path) -> list[tuple[int, int, str]]:
+    path = tmp_path / "spec.yaml"
+    path.write_text(textwrap.dedent(text))
+    with pytest.raises(SpecError) as info:
+        load_spec(path, registry)
+    assert info.value.path == path
+    return info.value.problems
+
+
+VALID = """\
+corpus:
+  store: runs/demo.zarr
+  source:
+    type: files
+    paths: [data/*.csv]
+    format: unitree_csv
+    source: lafan1
+executor: {type: local, workers: 4}
+score: {type: fake, threshold: 85}
+select:
+  main: {type: wfps, alpha: 0.5}
+export:
+  - {type: unitree_csv, out: out/main, selection: main}
+"""
+
+
+def test_valid_spec_loads(registry: Registry, tmp_path: Path) -> None:
+    path = tmp_path / "spec.yaml"
+    path.write_text(VALID)
+    spec = load_spec(path, registry)
+    assert spec.corpus.store == Path("runs/demo.zarr")
+    assert spec.corpus.source.paths == ["data/*.csv"]
+    assert (spec.corpus.source.format, spec.corpus.source.source, spec.corpus.source.split) == (
+        "unitree_csv", "lafan1", "train")
+    assert spec.executor.workers == 4
+    assert isinstance(spec.score, FakeScorer.Config)
+    assert spec.score.threshold == 85.0
+    assert isinstance(spec.select["main"], FakeSampler.Config)
+    assert spec.select["main"].alpha == 0.5
+    assert spec.export[0].selection == "main"
+    assert spec.embed is None and spec.track is None
+
+
+def test_defaults_and_component_without_config(registry: Registry) -> None:
+    spec = parse_spec("corpus: {store: s}\nscore: {type: fake}\n", registry=registry)
+    assert spec.score.threshold == 90
+    assert parse_spec("corpus: {store: s}\nscore: {type: plain}\n", registry=registry).score.type == "plain"
+    with pytest.raises(SpecError) as info:
+        parse_spec("corpus: {store: s}\nscore: {type: plain, threshold: 1}\n", registry=registry)
+    assert info.value.problems == [(2, 22, "unknown key 'threshold'; valid keys: type")]
+
+
+def test_all_problems_reported_at_once_in_file_order(registry: Registry, tmp_path: Path) -> None:
+    found = problems("""\
+        corpus:
+          source: {type: files, paths: []}
+        score:
+          type: fake
+          threshold: high
+        select:
+          main: {type: wfps, alpha: 0.5, beta: 1}
+        export:
+          - {type: unitree_csv, out: o, selection: main}
+          - {type: unitree_csv}
+        """, registry, tmp_path)
+    assert found == [
+        (1, 1, "missing required key 'store'"),
+        (2, 32, "corpus.source.paths: List should have at least 1 item after validation, not 0"),
+        (5, 14, "score.threshold: Input should be a valid number, unable to parse string as a number"),
+        (7, 34, "unknown key 'beta'; valid keys: alpha, type"),
+        (10, 5, "missing required key 'out'"),
+    ]
+
+
+def test_error_message_names_file_line_and_column(registry: Registry, tmp_path: Path) -> None:
+    path = tmp_path / "spec.yaml"
+    path.write_text("corpus: {store: s}\nscore: {type: fake, threshold: [1]}\n")
+    with pytest.raises(SpecError, match=r"spec\.yaml:2:32: score\.threshold: Input should be a valid number"):
+        load_spec(path, registry)
+
+
+def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus:\n  stor: s\nscore: {type: fake, treshold: 80}\n", registry, tmp_path)
+    assert found == [
+        (1, 1, "missing required key 'store'"),
+        (2, 3, "unknown key 'stor' (did you mean 'store'?); valid keys: store, source"),
+        (3, 21, "unknown key 'treshold' (did you mean 'threshold'?); valid keys: threshold, type"),
+    ]
+    top = problems("corpus: {store: s}\nscroe: {type: fake}\n", registry, tmp_path)
+    assert top[0][:2] == (2, 1)
+    assert top[0][2].startswith("unknown key 'scroe' (did you mean 'score'?); valid keys: corpus, executor, score")
+
+
+def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\nscore:\n  type: physics\nselect:\n  main: {type: fps}\n",
+                     registry, tmp_path)
+    assert found == [
+        (3, 9, "unknown scorer type 'physics'; choose one of: fake, plain"),
+        (5, 16, "unknown sampler type 'fps'; choose one of: wfps"),
+    ]
+
+
+def test_missing_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\nscore:\n  threshold: 80\nexecutor: local\n", registry, tmp_path)
+    assert found == [
+        (2, 1, "missing key 'type' naming the scorer; choose one of: fake, plain"),
+        (4, 11, "expected a mapping with a 'type' key naming the executor; choose one of: local"),
+    ]
+
+
+def test_stage_of_a_kind_with_no_components(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\nembed: {type: pae}\n", registry, tmp_path)
+    assert found == [(2, 1, "no embedders are registered; install a plugin that provides one")]
+
+
+def test_duplicate_key_is_reported_with_the_other_problems(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\nscore: {type: fake}\nscore: {type: plain}\nexport: 3\n",
+                     registry, tmp_path)
+    assert found == [(3, 1, "duplicate key 'score'"), (4, 9, "export: Input should be a valid list")]
+
+
+def test_yaml_syntax_error_is_one_problem_at_the_parser_mark(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus:\n  store: s: t\n", registry, tmp_path)
+    assert len(found) == 1
+    assert found[0][:2] == (2, 11)
+    assert "mapping values are not allowed here" in found[0][2]
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("", "the spec is empty; expected a mapping with at least a 'corpus' key"),
+    ("# nothing here\n", "the spec is empty; expected a mapping with at least a 'corpus' key"),
+    ("- corpus\n", "the top level must be a mapping of stages, not a list"),
+])
+def test_empty_or_non_mapping_top_level(registry: Registry, tmp_path: Path, text: str, message: str) -> None:
+    assert problems(text, registry, tmp_path) == [(1, 1, message)]
+
+
+def test_export_selection_must_name_a_select_key(registry: Registry, tmp_path: Path) -> None:
+    found = problems("""\
+        corpus: {store: s}
+        select:
+          main: {type: wfps}
+        export:
+          - {type: unitree_csv, out: o, selection: mian}
+        """, registry, tmp_path)
+    assert found == [(5, 44, "unknown selection 'mian'; choose one of: main")]
+    without_select = problems("corpus: {store: s}\nexport:\n  - {type: unitree_csv, out: o, selection: main}\n",
+                              registry, tmp_path)
+    assert without_select == [(3, 44, "unknown selection 'main'; the spec has no 'select' stage")]
+
+
+def test_unknown_format_names_the_registered_ones(registry: Registry, tmp_path: Path) -> None:
+    formats = ", ".join(sorted(["auto", *registry.names("formats")]))
+    found = problems("corpus:\n  store: s\n  source: {type: files, paths: [a.csv], format: csv}\n",
+                     registry, tmp_path)
+    assert found == [(3, 49, f"unknown format 'csv'; choose one of: {formats}")]
+    assert "unitree_csv" in formats
+    export = problems("corpus: {store: s}\nexport:\n  - {type: csv, out: o}\n", registry, tmp_path)
+    assert export == [(3, 12, f"unknown format 'csv'; choose one of: {', '.join(sorted(registry.names('formats')))}")]
+
+
+def test_missing_file_is_a_limmt_error_naming_it(registry: Registry, tmp_path: Path) -> None:
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(LimmtError, match="nope.yaml") as info:
+        load_spec(missing, registry)
+    assert not isinstance(info.value, SpecError)
+
+
+def test_json_schema_follows_the_registry(registry: Registry) -> None:
+    schema = spec_json_schema(registry)
+    configs = {name: d for name, d in schema["$defs"].items() if d.get("properties", {}).get("type", {}).get("const")}
+    fake = next(d for d in configs.values() if d["properties"]["type"]["const"] == "fake")
+    assert fake["properties"]["threshold"] == {"default": 90, "title": "Threshold", "type": "number"}
+    assert fake["additionalProperties"] is False
+    assert {d["properties"]["type"]["const"] for d in configs.values()} >= {"fake", "plain", "wfps", "files", "local"}
+    assert schema["properties"]["embed"]["anyOf"][0] == {"not": {}}
+    assert schema["required"] == ["corpus"]
+
+
+def test_wrong_value_type_is_prefixed_by_its_key_path(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\nexport:\n  - {type: unitree_csv, out: o}\n  - {type: unitree_csv, out: [x]}\n",
+                     registry, tmp_path)
+    assert len(found) == 1 and found[0][:2] == (4, 30)
+    assert found[0][2].startswith("export[1].out: Input is not a valid path")
+
+
+def test_default_registry_is_the_process_wide_one(tmp_path: Path) -> None:
+    pm = build_plugin_manager(load_entrypoints=False)
+    pm.register(FakePlugin, name="fake-plugin")
+    previous = set_plugin_manager(pm)
+    try:
+        assert parse_spec("corpus: {store: s}\nscore: {type: fake, threshold: 1}\n").score.threshold == 1
+    finally:
+        set_plugin_manager(previous)
