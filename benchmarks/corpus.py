@@ -59,7 +59,7 @@ def get_robot() -> tuple[RobotSpec, str | None]:
     """The G1 spec; falls back to the robot.yaml in the source tree when ``limmt.robots`` is not importable."""
     try:
         return load_robot("g1"), None
-    except Exception as error:  # noqa: BLE001 - any failure: try the source tree
+    except Exception as error:  # any failure: try the source tree
         import yaml
 
         package = Path(limmt.__file__).resolve().parent
@@ -68,6 +68,14 @@ def get_robot() -> tuple[RobotSpec, str | None]:
                 spec = RobotSpec.model_validate(yaml.safe_load(candidate.read_text()))
                 return spec, f"load_robot('g1') failed ({type(error).__name__}: {error}); read {candidate} instead"
         raise
+
+
+def frames_array(corpus: Corpus) -> tuple[str, object]:
+    """The corpus's zarr frames array and the attribute that gave it (``frames``, formerly ``_frames``)."""
+    for name in ("frames", "_frames"):
+        if hasattr(type(corpus), name):
+            return name, getattr(corpus, name)
+    raise AttributeError("Corpus has neither .frames nor ._frames")
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -226,7 +234,7 @@ class Table:
     def print(self) -> None:
         header = ("figure", "value", "goal", "met")
         widths = [max(len(r[i]) for r in [header, *self.rows]) for i in range(4)]
-        line = "  ".join("{:<%d}" % w for w in widths)
+        line = "  ".join(f"{{:<{w}}}" for w in widths)
         say(line.format(*header))
         say("  ".join("-" * w for w in widths))
         for row in self.rows:
@@ -337,6 +345,26 @@ def main(argv: list[str] | None = None) -> int:
             f"sources {summary['sources']}, duration {summary['duration_s']:.0f} s")
         if summary["clips"] != args.clips or summary["frames"] != n_frames_total:
             say("  WARNING: summary counts differ from what was written")
+        try:  # diagnostic: the part of summary() that dominates with many clips
+            import collections
+
+            opened = Corpus.open(store)
+            t0 = perf()
+            sources = opened.clip_column("source")
+            load_s = perf() - t0
+            t0 = perf()
+            np.unique(sources, return_counts=True)
+            unique_s = perf() - t0
+            t0 = perf()
+            collections.Counter(sources.tolist())
+            counter_s = perf() - t0
+            line = (f"summary(): loading clips/source {load_s * 1e3:.0f} ms, np.unique on it ({sources.dtype}) "
+                    f"{unique_s * 1e3:.0f} ms (collections.Counter on the same: {counter_s * 1e3:.0f} ms)")
+            del opened, sources
+        except Exception as error:  # noqa: BLE001 - diagnostics are optional
+            line = f"diagnostics failed: {type(error).__name__}: {error}"
+        say(f"  diag: {line}")
+        notes.append(f"info diagnostic: {line}")
         table.add("info: Corpus.open + summary() (median)", f"{info_median:.3f} s", f"< {GOAL_INFO_S} s",
                   info_median < GOAL_INFO_S)
 
@@ -347,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
             t0 = perf()
             try:
                 result = subprocess.run([sys.executable, "-m", "limmt", "corpus", "info", str(store), "--json"],
-                                        capture_output=True, text=True, timeout=300, env=env)
+                                        check=False, capture_output=True, text=True, timeout=300, env=env)
             except subprocess.TimeoutExpired:
                 cli_note = "timed out after 300 s"
                 break
@@ -411,11 +439,12 @@ def main(argv: list[str] | None = None) -> int:
         diag: list[str] = []
         try:
             reps = 50
+            attr, frames = frames_array(corpus)
             t0 = perf()
             for _ in range(reps):
-                corpus._frames  # noqa: B018 - the property re-opens frames/qpos from the store
+                frames_array(corpus)
             frames_s = (perf() - t0) / reps
-            frames = corpus._frames
+            cached = frames_array(corpus)[1] is frames
             starts, lengths = corpus.clip_column("start"), corpus.clip_column("length")
             slice_ms = []
             for i in indices[:100]:
@@ -433,7 +462,8 @@ def main(argv: list[str] | None = None) -> int:
                 corpus._clip_at(int(i), np.zeros((1, robot.nq), np.float32))
             clip_at_ms = (perf() - t0) * 1e3 / 100
             diag = [
-                f"Corpus._frames (re-opens the array metadata on every read): {frames_s * 1e3:.2f} ms per access",
+                (f"Corpus.{attr} ({'cached handle' if cached else 're-opens frames/qpos metadata on every access'}, "
+                 f"used once per read_clip and per iter_clips block): {frames_s * 1e3:.2f} ms per access"),
                 f"slice of one clip from a held frames array: median {statistics.median(slice_ms):.2f} ms",
                 f"decode of one whole {chunk}-frame chunk: {chunk_ms:.2f} ms",
                 f"Corpus._clip_at (labels from cached columns + Clip): {clip_at_ms:.3f} ms",
@@ -505,7 +535,7 @@ def main(argv: list[str] | None = None) -> int:
         try:  # diagnostics: the decode ceiling of the store's codec, and a whole-shard read without iter_clips
             import numcodecs
 
-            frames = Corpus.open(store)._frames
+            frames = frames_array(Corpus.open(store))[1]
             blosc = frames.compressors[0]
             n = min(FRAMES_PER_SHARD, n_frames_total)
             t0 = perf()
@@ -530,10 +560,10 @@ def main(argv: list[str] | None = None) -> int:
                 lz4_ts.append(perf() - t0)
             diag = [
                 f"one frames[] read of {n} frames (a shard) from a held array: {block.nbytes / MB / shard_s:.0f} MB/s",
-                f"numcodecs Blosc-{blosc.cname.value} level {blosc.clevel} decode of one chunk, main thread: "
-                f"{chunk.nbytes / MB / min(ts):.0f} MB/s, compressed to {len(encoded) / chunk.nbytes:.3f}",
-                f"(for comparison) Blosc-lz4 level 5 + shuffle on the same chunk: decode "
-                f"{chunk.nbytes / MB / min(lz4_ts):.0f} MB/s, compressed to {len(lz4_encoded) / chunk.nbytes:.3f}",
+                (f"numcodecs Blosc-{blosc.cname.value} level {blosc.clevel} decode of one chunk, main thread: "
+                 f"{chunk.nbytes / MB / min(ts):.0f} MB/s, compressed to {len(encoded) / chunk.nbytes:.3f}"),
+                (f"(for comparison) Blosc-lz4 level 5 + shuffle on the same chunk: decode "
+                 f"{chunk.nbytes / MB / min(lz4_ts):.0f} MB/s, compressed to {len(lz4_encoded) / chunk.nbytes:.3f}"),
             ]
             del block, frames
         except Exception as error:  # noqa: BLE001 - diagnostics are optional

@@ -128,7 +128,9 @@ def _open(store: Path) -> Any:
 @json_option
 def corpus_info(store: Path, json_: bool) -> None:
     """Summarise a corpus: clips, frames, duration, frame rates, sources, columns and selections."""
-    summary = _open(store).summary()
+    from limmt.formats.metadata import read_root_attrs, summarize
+
+    summary = summarize(store, read_root_attrs(store))
     if json_:
         print_json(summary)
         return

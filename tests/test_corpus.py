@@ -45,14 +45,14 @@ def test_read_many_in_any_order_matches_single_reads(tmp_path):
 def test_appending_keeps_earlier_clips_byte_identical(tmp_path):
     first = [make_clip(frames=50, seed=i) for i in range(3)]
     corpus = make_corpus(tmp_path / "c.zarr", first)
-    before = corpus._root["frames/qpos"][:]
+    before = corpus.frames[:]
     ids_before = corpus.clip_column("clip_id").tolist()
     with Corpus.open(tmp_path / "c.zarr", writable=True).writer() as writer:
         assert writer.append(make_clip(frames=70, seed=10))
         assert not writer.append(first[1])  # the same motion again is not stored twice
     after = Corpus.open(tmp_path / "c.zarr")
     assert after.n_clips == 4 and after.clip_column("clip_id").tolist()[:3] == ids_before
-    np.testing.assert_array_equal(after._root["frames/qpos"][: before.shape[0]], before)
+    np.testing.assert_array_equal(after.frames[: before.shape[0]], before)
     assert [p["action"] for p in after.provenance] == ["create", "append", "append"]
 
 
@@ -84,7 +84,7 @@ def test_abort_restores_the_store(tmp_path, monkeypatch):
         writer.abort()
     back = Corpus.open(tmp_path / "c.zarr")
     assert back.n_clips == 1 and back.n_frames == 50
-    assert back._root["frames/qpos"].shape[0] == 50 and back._root["clips/name"].shape[0] == 1
+    assert back.frames.shape[0] == 50 and back._root["clips/name"].shape[0] == 1
 
 
 def test_uncommitted_rows_past_the_counts_are_invisible_and_overwritten(tmp_path):
@@ -99,7 +99,7 @@ def test_uncommitted_rows_past_the_counts_are_invisible_and_overwritten(tmp_path
     with Corpus.open(tmp_path / "c.zarr", writable=True).writer() as writer:
         writer.append(make_clip(frames=10, seed=1))
     back = Corpus.open(tmp_path / "c.zarr")
-    assert back._root["frames/qpos"].shape[0] == 30 and np.isfinite(back.read_clip(1).qpos).all()
+    assert back.frames.shape[0] == 30 and np.isfinite(back.read_clip(1).qpos).all()
 
 
 def test_newer_major_version_is_refused_and_older_minor_is_read(tmp_path):
@@ -147,7 +147,7 @@ def test_bad_columns_and_selections_are_refused(tmp_path):
     corpus = make_corpus(tmp_path / "c.zarr", [make_clip(seed=i) for i in range(3)])
     with pytest.raises(LimmtError, match="one row per clip"):
         corpus.write_column("scores/x", np.zeros(5), PRODUCER)
-    with pytest.raises(LimmtError, match="belong to the corpus"):
+    with pytest.raises(LimmtError, match="belong to the corpus itself"):
         corpus.write_column("clips/name", np.zeros(3), PRODUCER)
     with pytest.raises(LimmtError, match="group/name"):
         corpus.write_column("flat", np.zeros(3), PRODUCER)

@@ -35,6 +35,7 @@ def test_each_kind_of_damage_is_found(tmp_path):
 
     problems = _corrupt(path, lambda root: root["clips/length"].__setitem__(1, 25))
     assert any("start does not follow the previous clip" in p for p in problems)
+    assert "the summary statistics in the root attributes do not match the clip table" in problems
     assert any("lengths sum to 65" in p for p in problems)
 
     problems = _corrupt(path, lambda root: root.attrs.update(n_frames=99))
@@ -49,6 +50,8 @@ def test_joint_count_and_stale_columns(tmp_path):
         writer.append(make_clip(seed=1))
     assert validate_corpus(Corpus.open(path)) == [
         "column scores/x/s has 1 rows for 2 clips (clips were added after it was computed)"]
+    problems = _corrupt(path, lambda root: root.create_array("extra/thing", shape=(2,), dtype="f4"))
+    assert problems[-1] == "array extra/thing is not in the corpus index (written without limmt?)"
     problems = _corrupt(path, lambda root: root.attrs.update(robot={"name": "g1", "joint_names": ["a"] * 28}))
     assert "joint names differ from the g1 spec" in problems
     assert "frames/qpos has 36 columns for 28 joint names" in problems

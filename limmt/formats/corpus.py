@@ -3,16 +3,18 @@
 Layout (format 1.0)::
 
     zarr.json              attrs: format, format_version, kind, robot {name, joint_names}, n_clips, n_frames,
+                           stats {duration_s, fps, sources}, columns {path: ...}, selections {name: ...},
                            provenance [...]
-    frames/qpos            (F, 7 + ndof) float32, chunked along frames only, sharded, Blosc-zstd with shuffle
+    frames/qpos            (F, 7 + ndof) float32, chunked along frames only, sharded, Blosc-LZ4 with byte shuffle
     clips/<column>         (N,) one row per clip: clip_id, name, source, split, file, fps, start, length,
                            missing_joints
     <group>/.../<name>     derived per-clip columns, (N,) or (N, D), e.g. scores/physics/s_phy, embeddings/pae
     selections/<name>      sorted clip indices
 
 ``n_clips`` and ``n_frames`` in the root attributes are the commit point: a writer first writes frames and clip rows
-past the committed end, then moves the counts. A reader trusts only the counts, so an interrupted writer leaves the
-store exactly as its last commit left it.
+past the committed end, then moves the counts (with ``stats``, in the same atomic rewrite of the root ``zarr.json``).
+A reader trusts only the counts, so an interrupted writer leaves the store exactly as its last commit left it. Derived
+arrays likewise count once the root index (``columns``, ``selections``) lists them.
 """
 
 from __future__ import annotations
@@ -30,14 +32,20 @@ import zarr
 from zarr.codecs import BloscCodec
 
 import limmt
-from limmt.errors import CorpusError, CorpusVersionError, LimmtError
+from limmt.errors import CorpusError, LimmtError
 from limmt.formats.clip import Clip
 from limmt.formats.lock import WriterLock
+from limmt.formats.metadata import (
+    FORMAT,
+    FORMAT_VERSION,
+    add_to_stats,
+    check_format,
+    empty_stats,
+    read_root_attrs,
+    summarize,
+)
 from limmt.formats.producer import Producer
 from limmt.robot import RobotSpec, load_robot
-
-FORMAT = "limmt-corpus"
-FORMAT_VERSION = "1.0"
 
 FRAME_CHUNK = 8192
 """Frames per compressed chunk: the unit a read decodes (1.2 MB of G1 qpos)."""
@@ -60,9 +68,9 @@ CLIP_COLUMNS: dict[str, Any] = {
 }
 """The columns of ``clips/``, each (N,)."""
 
-RESERVED_GROUPS = ("frames", "clips", "selections")
-
-_FLOAT_CODEC = BloscCodec(cname="zstd", clevel=3, shuffle="shuffle")
+# LZ4 rather than zstd: on real G1 motion (float32 with noisy low mantissa bits) zstd saves only 1.5 % more space but
+# decodes about 8x slower, which costs random reads ~0.7 ms and sequential reads ~20 % (benchmarks/corpus.py).
+_CODEC = BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")
 
 
 @dataclass(frozen=True)
@@ -93,6 +101,8 @@ class Corpus:
         self._lock = WriterLock(path)
         self._columns: dict[str, np.ndarray] = {}
         self._attrs: dict[str, Any] = dict(root.attrs)
+        # Held, not looked up per read: each lookup re-reads the array's metadata from the store.
+        self._frames: zarr.Array = root["frames/qpos"]
 
     # ----------------------------------------------------------------------------------------------- opening
 
@@ -106,7 +116,7 @@ class Corpus:
             root = zarr.open_group(path, mode="w-", zarr_format=3)
             root.create_array(
                 "frames/qpos", shape=(0, robot.nq), dtype=np.float32, chunks=(FRAME_CHUNK, robot.nq),
-                shards=(FRAMES_PER_SHARD, robot.nq), compressors=_FLOAT_CODEC,
+                shards=(FRAMES_PER_SHARD, robot.nq), compressors=_CODEC,
             )
             for name, dtype in CLIP_COLUMNS.items():
                 _create_column(root, f"clips/{name}", (0,), dtype)
@@ -117,6 +127,9 @@ class Corpus:
                 "robot": {"name": robot.name, "joint_names": list(robot.joint_names)},
                 "n_clips": 0,
                 "n_frames": 0,
+                "stats": empty_stats(),
+                "columns": {},
+                "selections": {},
                 "provenance": [_provenance_record("create", provenance)],
             })
         return cls(path, root)
@@ -125,17 +138,12 @@ class Corpus:
     def open(cls, path: str | Path, *, writable: bool = False) -> Corpus:
         """Open an existing store, checking that it is a limmt corpus this version can read."""
         path = Path(path)
-        if not (path / "zarr.json").is_file():
-            what = "does not exist" if not path.exists() else "is not a Zarr v3 store (no zarr.json)"
-            raise CorpusError(f"{path} {what}; create a corpus with `limmt corpus import FILES --out {path}`")
+        read_root_attrs(path)  # a clear error for a missing store, another format or version, before Zarr's own
         try:
             root = zarr.open_group(path, mode="r+" if writable else "r", zarr_format=3)
         except (ValueError, OSError, KeyError) as error:
             raise CorpusError(f"{path}: cannot open the Zarr store: {error}") from error
-        attrs = root.attrs
-        if attrs.get("format") != FORMAT:
-            raise CorpusError(f"{path} is a Zarr store but not a limmt corpus (format is {attrs.get('format')!r})")
-        _check_version(path, str(attrs.get("format_version", "")))
+        check_format(path, dict(root.attrs))
         return cls(path, root)
 
     @classmethod
@@ -155,6 +163,7 @@ class Corpus:
         """Re-read the root attributes and forget cached columns (another writer may have committed)."""
         self._root = zarr.open_group(self.path, mode="r+" if not self._root.read_only else "r", zarr_format=3)
         self._attrs = dict(self._root.attrs)
+        self._frames = self._root["frames/qpos"]
         self._columns.clear()
 
     @property
@@ -226,8 +235,9 @@ class Corpus:
     # ----------------------------------------------------------------------------------------------- reading
 
     @property
-    def _frames(self) -> zarr.Array:
-        return self._root["frames/qpos"]
+    def frames(self) -> zarr.Array:
+        """The raw (F', nq) float32 qpos array; rows past ``n_frames`` belong to no clip (an unfinished write)."""
+        return self._frames
 
     def _clip_at(self, index: int, qpos: np.ndarray) -> Clip:
         missing = str(self.clip_column("missing_joints")[index])
@@ -246,7 +256,7 @@ class Corpus:
         index = self.index_of(clip)
         start = int(self.clip_column("start")[index])
         length = int(self.clip_column("length")[index])
-        return self._clip_at(index, self._frames[start : start + length])
+        return self._clip_at(index, self.frames[start : start + length])
 
     def read_clips(self, indices: Sequence[int] | np.ndarray) -> list[Clip]:
         """Many clips by index, in the order given; neighbouring clips are fetched in one read."""
@@ -270,7 +280,7 @@ class Corpus:
             while j < order.size and starts[j] >= lo and ends[j] - lo <= block_frames:
                 hi = max(hi, int(ends[j]))
                 j += 1
-            block = self._frames[lo:hi]
+            block = self.frames[lo:hi]
             for k in range(i, j):
                 yield self._clip_at(int(order[k]), block[starts[k] - lo : ends[k] - lo])
             i = j
@@ -307,7 +317,7 @@ class Corpus:
             producer: the plugin, version and config that computed it.
         """
         self._require_writable()
-        parts = _check_column_path(path)
+        _check_column_path(path)
         values = np.asarray(values)
         if values.dtype.kind in "OU":
             values = values.astype(STRING)
@@ -317,34 +327,28 @@ class Corpus:
             raise LimmtError(f"column {path!r}: expected shape ({self.n_clips},) or ({self.n_clips}, D) — one row "
                              f"per clip — got {values.shape}")
         with self._lock:
-            array = _create_column(self._root, "/".join(parts), values.shape, values.dtype, overwrite=True)
+            array = _create_column(self._root, path, values.shape, values.dtype, overwrite=True)
             array[...] = values
-            array.attrs.put({"producer": producer.model_dump(), "n_clips": self.n_clips})
+            array.attrs.put({"producer": producer.model_dump()})
+            self._index("columns", path, {"shape": list(values.shape), "dtype": str(array.dtype),
+                                          "producer": producer.model_dump()})
 
     def read_column(self, path: str) -> np.ndarray:
         """A derived column, (N,) or (N, D)."""
-        _check_column_path(path)
-        try:
-            node = self._root[path]
-        except KeyError:
-            choices = [c.path for c in self.columns()]
-            raise LimmtError(f"{self.path} has no column {path!r}; columns: {', '.join(choices) or '(none)'}") from None
-        return node[...]
+        if path not in self._attrs["columns"]:
+            choices = ", ".join(sorted(self._attrs["columns"])) or "(none)"
+            raise LimmtError(f"{self.path} has no column {path!r}; columns: {choices}")
+        return self._root[path][...]
 
     def columns(self) -> list[ColumnInfo]:
         """Every derived per-clip column, sorted by path."""
-        found = []
-        for name, node in self._root.members(max_depth=None):
-            if isinstance(node, zarr.Array) and name.split("/")[0] not in RESERVED_GROUPS:
-                found.append(ColumnInfo(name, tuple(node.shape), str(node.dtype), dict(node.attrs.get("producer", {}))))
-        return sorted(found, key=lambda c: c.path)
+        return [ColumnInfo(path, tuple(info["shape"]), info["dtype"], info["producer"])
+                for path, info in sorted(self._attrs["columns"].items())]
 
     def write_selection(self, name: str, indices: Iterable[int], producer: Producer) -> None:
         """Store a named selection of clips (replacing one of the same name); kept sorted and unique."""
         self._require_writable()
-        _check_column_path(f"selections/{name}")
-        if "/" in name:
-            raise LimmtError(f"selection name {name!r} may not contain '/'")
+        _check_selection_name(name)
         chosen = np.unique(np.asarray(list(indices), dtype=np.int64))
         if chosen.size and (chosen[0] < 0 or chosen[-1] >= self.n_clips):
             raise LimmtError(f"selection {name!r}: clip indices must lie in [0, {self.n_clips}), "
@@ -352,49 +356,31 @@ class Corpus:
         with self._lock:
             array = _create_column(self._root, f"selections/{name}", chosen.shape, np.int64, overwrite=True)
             array[...] = chosen
-            array.attrs.put({"producer": producer.model_dump(), "n_clips": self.n_clips})
+            array.attrs.put({"producer": producer.model_dump()})
+            self._index("selections", name, {"size": int(chosen.size), "producer": producer.model_dump()})
+
+    def _index(self, kind: str, key: str, entry: dict[str, Any]) -> None:
+        """Record a derived array in the root attributes (after the array itself is written: the commit point)."""
+        self.refresh()
+        self._commit(**{kind: {**self._attrs[kind], key: entry}})
 
     def read_selection(self, name: str) -> np.ndarray:
         """The sorted clip indices of a selection."""
-        try:
-            return self._root[f"selections/{name}"][...]
-        except KeyError:
-            choices = [s.name for s in self.selections()]
-            raise LimmtError(f"{self.path} has no selection {name!r}; selections: "
-                             f"{', '.join(choices) or '(none)'}") from None
+        if name not in self._attrs["selections"]:
+            choices = ", ".join(sorted(self._attrs["selections"])) or "(none)"
+            raise LimmtError(f"{self.path} has no selection {name!r}; selections: {choices}")
+        return self._root[f"selections/{name}"][...]
 
     def selections(self) -> list[SelectionInfo]:
-        if "selections" not in self._root:
-            return []
-        group = self._root["selections"]
-        return sorted(
-            (SelectionInfo(name, int(node.shape[0]), dict(node.attrs.get("producer", {})))
-             for name, node in group.arrays()),
-            key=lambda s: s.name,
-        )
+        """Every named selection, sorted by name."""
+        return [SelectionInfo(name, info["size"], info["producer"])
+                for name, info in sorted(self._attrs["selections"].items())]
 
     # ----------------------------------------------------------------------------------------------- summary
 
     def summary(self) -> dict[str, Any]:
-        """What ``limmt corpus info`` shows; reads metadata and the small per-clip columns, never frames."""
-        fps = self.clip_column("fps")
-        lengths = self.clip_column("length")
-        fps_values, fps_counts = np.unique(fps, return_counts=True)
-        sources, source_counts = np.unique(self.clip_column("source"), return_counts=True)
-        return {
-            "path": str(self.path),
-            "format_version": self.format_version,
-            "kind": self.kind,
-            "robot": self.robot_name,
-            "clips": self.n_clips,
-            "frames": self.n_frames,
-            "duration_s": float(np.sum(lengths / fps)) if self.n_clips else 0.0,
-            "fps": {_number_key(v): int(c) for v, c in zip(fps_values, fps_counts)},
-            "sources": {str(s): int(c) for s, c in zip(sources, source_counts)},
-            "columns": [{"path": c.path, "shape": list(c.shape), "dtype": c.dtype, "producer": c.producer}
-                        for c in self.columns()],
-            "selections": [{"name": s.name, "size": s.size, "producer": s.producer} for s in self.selections()],
-        }
+        """What ``limmt corpus info`` shows, from the root attributes alone (see ``limmt.formats.metadata``)."""
+        return summarize(self.path, self._attrs)
 
 
 class CorpusWriter:
@@ -414,12 +400,13 @@ class CorpusWriter:
         corpus._lock.acquire()
         try:
             corpus.refresh()
-            self._nq = corpus._frames.shape[1]
+            self._nq = corpus.frames.shape[1]
             # Write whole shards (the store's own, whatever this version's default): a partial one costs a
             # read-modify-write of the shard file.
-            self._shard = corpus._frames.shards[0]
+            self._shard = corpus.frames.shards[0]
             self._start_clips = corpus.n_clips
             self._start_frames = corpus.n_frames
+            self._start_stats = corpus.attrs["stats"]
             self._known_ids = set(corpus.clip_column("clip_id").tolist())
         except BaseException:
             corpus._lock.release()
@@ -460,7 +447,7 @@ class CorpusWriter:
 
     def _write_frames(self, upto: int) -> None:
         """Write buffered frames up to absolute frame ``upto`` and commit the clips that now lie on disk."""
-        frames = self.corpus._frames
+        frames = self.corpus.frames
         data = np.concatenate(self._buffer) if len(self._buffer) > 1 else self._buffer[0]
         count = upto - self._written
         if frames.shape[0] < upto:
@@ -481,21 +468,22 @@ class CorpusWriter:
             array.resize((first + len(rows),))
             array[first:] = np.array([row[name] for row in rows], dtype=dtype)
         last = rows[-1]
-        self.corpus._commit(n_clips=first + len(rows), n_frames=last["start"] + last["length"])
+        self.corpus._commit(n_clips=first + len(rows), n_frames=last["start"] + last["length"],
+                            stats=add_to_stats(self.corpus.attrs["stats"], rows))
 
     def abort(self) -> None:
         """Drop every clip this writer added, committed or not, restoring the store as it was opened."""
         self._buffer, self._rows = [], []
         self._end = self._written = self._start_frames
-        self.corpus._commit(n_clips=self._start_clips, n_frames=self._start_frames)
+        self.corpus._commit(n_clips=self._start_clips, n_frames=self._start_frames, stats=self._start_stats)
         self._truncate()
         self.added = 0
 
     def _truncate(self) -> None:
         """Cut arrays back to the committed counts, discarding anything an interrupted writer left past them."""
         root, corpus = self.corpus._root, self.corpus
-        if root["frames/qpos"].shape[0] != corpus.n_frames:
-            root["frames/qpos"].resize((corpus.n_frames, self._nq))
+        if corpus.frames.shape[0] != corpus.n_frames:
+            corpus.frames.resize((corpus.n_frames, self._nq))
         for name in CLIP_COLUMNS:
             if root[f"clips/{name}"].shape[0] != corpus.n_clips:
                 root[f"clips/{name}"].resize((corpus.n_clips,))
@@ -527,42 +515,23 @@ def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: A
         warnings.filterwarnings("ignore", message=".*not part of the Zarr format 3 specification.*")
         return root.create_array(
             path, shape=shape, dtype=str if is_string else dtype, chunks=chunks, overwrite=overwrite,
-            compressors=None if is_string else BloscCodec(cname="zstd", clevel=3, shuffle="shuffle"),
+            compressors=None if is_string else _CODEC,
         )
 
 
-def _check_column_path(path: str) -> list[str]:
+def _check_column_path(path: str) -> None:
     parts = path.split("/")
     if len(parts) < 2 or any(not p or not all(ch.isalnum() or ch in "_-.=" for ch in p) for p in parts):
         raise LimmtError(f"column path {path!r} must be group/name (letters, digits, _-.=), e.g. scores/physics/s_phy")
-    if parts[0] in ("frames", "clips"):
-        raise LimmtError(f"column path {path!r}: frames/ and clips/ belong to the corpus itself")
-    return parts
+    if parts[0] in ("frames", "clips", "selections"):
+        raise LimmtError(f"column path {path!r}: frames/, clips/ and selections/ belong to the corpus itself")
 
 
-def _check_version(path: Path, found: str) -> None:
-    try:
-        major, minor = (int(p) for p in found.split("."))
-    except ValueError:
-        raise CorpusError(f"{path}: unreadable format_version {found!r}") from None
-    ours_major, ours_minor = (int(p) for p in FORMAT_VERSION.split("."))
-    if major > ours_major:
-        raise CorpusVersionError(
-            f"{path} is corpus format {found}, newer than this limmt {limmt.__version__} reads "
-            f"({ours_major}.x); upgrade limmt (`pip install --upgrade limmt`) to read it"
-        )
-    if major < ours_major:
-        raise CorpusVersionError(f"{path} is corpus format {found}; this limmt reads {ours_major}.x only")
-    if minor > ours_minor:
-        warnings.warn(f"{path} is corpus format {found}, newer than {FORMAT_VERSION}; fields added since are ignored",
-                      stacklevel=3)
+def _check_selection_name(name: str) -> None:
+    if not name or not all(ch.isalnum() or ch in "_-.=" for ch in name):
+        raise LimmtError(f"selection name {name!r} must be letters, digits and _-.= only")
 
 
 def _provenance_record(action: str, details: dict[str, Any] | None) -> dict[str, Any]:
     return {"action": action, "limmt": limmt.__version__, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             **(details or {})}
-
-
-def _number_key(value: float) -> str:
-    """30.0 -> "30", 29.97 -> "29.97": fps values as JSON object keys."""
-    return str(int(value)) if float(value).is_integer() else repr(float(value))

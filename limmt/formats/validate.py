@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import zarr
 
 from limmt.errors import LimmtError
 from limmt.formats.corpus import CLIP_COLUMNS, FRAMES_PER_SHARD, Corpus
+from limmt.formats.metadata import add_to_stats, empty_stats
 from limmt.quaternion import NORM_TOLERANCE
 from limmt.robot import ROOT_DIM, load_robot
 
@@ -24,7 +26,7 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     except LimmtError as error:
         problems.append(str(error))
         robot = None
-    frames = root["frames/qpos"]
+    frames = corpus.frames
     if robot is not None:
         if tuple(corpus.joint_names) != robot.joint_names:
             problems.append(f"joint names differ from the {robot.name} spec")
@@ -53,22 +55,46 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     ids, counts = np.unique(corpus.clip_column("clip_id"), return_counts=True)
     for clip_id in ids[counts > 1][:5]:
         problems.append(f"clip_id {clip_id} appears {int(counts[ids == clip_id][0])} times")
+    clips = [{"fps": f, "length": n, "source": s}
+             for f, n, s in zip(fps.tolist(), lengths.tolist(), corpus.clip_column("source").tolist())]
+    stats, recounted = corpus.attrs["stats"], add_to_stats(empty_stats(), clips)
+    if (stats["fps"], stats["sources"]) != (recounted["fps"], recounted["sources"]) or not np.isclose(
+            stats["duration_s"], recounted["duration_s"]):
+        problems.append("the summary statistics in the root attributes do not match the clip table")
     problems += _check_frames(corpus, starts)
+    problems += _check_derived(corpus)
+    return problems
+
+
+def _check_derived(corpus: Corpus) -> list[str]:
+    """Derived columns and selections against the root index: present, one row per clip, indices in range."""
+    problems = []
+    n_clips, root = corpus.n_clips, corpus._root  # noqa: SLF001
+    arrays = {name for name, node in root.members(max_depth=None) if isinstance(node, zarr.Array)}
     for column in corpus.columns():
-        if column.shape[0] != n_clips:
-            problems.append(f"column {column.path} has {column.shape[0]} rows for {n_clips} clips "
+        if column.path not in arrays:
+            problems.append(f"column {column.path} is in the index but not in the store")
+        elif root[column.path].shape[0] != n_clips:
+            problems.append(f"column {column.path} has {root[column.path].shape[0]} rows for {n_clips} clips "
                             f"(clips were added after it was computed)")
     for selection in corpus.selections():
+        if f"selections/{selection.name}" not in arrays:
+            problems.append(f"selection {selection.name} is in the index but not in the store")
+            continue
         chosen = corpus.read_selection(selection.name)
         if chosen.size and (chosen[0] < 0 or chosen[-1] >= n_clips or np.any(np.diff(chosen) <= 0)):
             problems.append(f"selection {selection.name} is not a sorted set of clip indices in [0, {n_clips})")
+    indexed = {c.path for c in corpus.columns()} | {f"selections/{s.name}" for s in corpus.selections()}
+    for name in sorted(arrays - indexed):
+        if name.split("/")[0] not in ("frames", "clips"):
+            problems.append(f"array {name} is not in the corpus index (written without limmt?)")
     return problems
 
 
 def _check_frames(corpus: Corpus, starts: np.ndarray) -> list[str]:
     """Non-finite values and non-unit root quaternions, scanned a shard at a time; one problem per clip."""
     problems = []
-    frames = corpus._root["frames/qpos"]  # noqa: SLF001
+    frames = corpus.frames
     names = corpus.clip_column("name")
     bad_clips: dict[int, list[str]] = {}
     for lo in range(0, corpus.n_frames, FRAMES_PER_SHARD):
