@@ -88,7 +88,7 @@ def test_abort_restores_the_store(tmp_path, monkeypatch):
 
 
 def test_uncommitted_rows_past_the_counts_are_invisible_and_overwritten(tmp_path):
-    corpus = make_corpus(tmp_path / "c.zarr", [make_clip(frames=20, seed=0)])
+    make_corpus(tmp_path / "c.zarr", [make_clip(frames=20, seed=0)])
     # Simulate a writer that died after writing frames and clip rows but before moving the counts.
     root = zarr.open_group(tmp_path / "c.zarr", mode="r+")
     root["frames/qpos"].resize((60, 36))
