@@ -68,8 +68,9 @@ CLIP_COLUMNS: dict[str, Any] = {
 }
 """The columns of ``clips/``, each (N,)."""
 
-# LZ4 rather than zstd: on real G1 motion (float32 with noisy low mantissa bits) zstd saves only 1.5 % more space but
-# decodes about 8x slower, which costs random reads ~0.7 ms and sequential reads ~20 % (benchmarks/corpus.py).
+# LZ4 rather than zstd: on real G1 motion (the LaFAN1 retargets; float32 with noisy low mantissa bits) zstd stored
+# 86.3 % of the raw bytes against LZ4's 87.7 %, but decoded 8x slower, costing each random clip read ~0.8 ms and a
+# full read ~20 % of its throughput.
 _CODEC = BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")
 
 
