@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import yaml
@@ -39,6 +40,15 @@ class VariantSpec(BaseModel):
     without: tuple[str, ...]
 
 
+class FootSpec(BaseModel):
+    """A foot: the body that carries it and the geoms whose lowest points are its sole."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    body: str
+    sole_geoms: tuple[str, ...]
+
+
 class RobotSpec(BaseModel):
     """A floating-base robot with hinge joints."""
 
@@ -47,6 +57,10 @@ class RobotSpec(BaseModel):
     name: str
     description: str
     root_body: str
+    mjcf: str = Field(description="MuJoCo model of the robot alone, relative to the robot's folder.")
+    scene: str = Field(description="MuJoCo scene: the robot on a floor, relative to the robot's folder.")
+    feet: dict[str, FootSpec]
+    key_bodies: tuple[str, ...]
     joints: tuple[JointSpec, ...]
     variants: dict[str, VariantSpec] = {}
 
@@ -60,6 +74,11 @@ class RobotSpec(BaseModel):
             if unknown:
                 raise ValueError(f"variant {variant!r} leaves out unknown joints {unknown}")
         return self
+
+    @property
+    def folder(self) -> Path:
+        """The folder of the robot's description files."""
+        return Path(str(resources.files("limmt.robots") / self.name))
 
     @property
     def joint_names(self) -> tuple[str, ...]:

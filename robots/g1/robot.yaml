@@ -4,6 +4,15 @@
 name: g1
 description: Unitree G1, 29 actuated joints and a floating base
 root_body: pelvis
+mjcf: g1.xml          # the robot alone (MuJoCo; Pinocchio and placo get a URDF generated from it)
+scene: scene.xml      # the robot on a floor, with light and a tracking camera
+feet:
+  left: {body: left_ankle_roll_link, sole_geoms: [left_sole_0, left_sole_1, left_sole_2, left_sole_3]}
+  right: {body: right_ankle_roll_link, sole_geoms: [right_sole_0, right_sole_1, right_sole_2, right_sole_3]}
+# Bodies whose world positions tracking metrics compare (keypoint errors, MPKPE).
+key_bodies: [pelvis, left_hip_roll_link, left_knee_link, left_ankle_roll_link, right_hip_roll_link, right_knee_link,
+             right_ankle_roll_link, torso_link, left_shoulder_roll_link, left_elbow_link, left_wrist_yaw_link,
+             right_shoulder_roll_link, right_elbow_link, right_wrist_yaw_link]
 joints:
   - {name: left_hip_pitch_joint,       lower: -2.5307,   upper: 2.8798,  velocity_limit: 32, effort_limit: 88}
   - {name: left_hip_roll_joint,        lower: -0.5236,   upper: 2.9671,  velocity_limit: 20, effort_limit: 139}
