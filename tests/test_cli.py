@@ -135,3 +135,16 @@ def test_spec_validate_and_schema(tmp_path):
     assert any(line.startswith(f"{bad}:4:") and "no scorers are registered" in line for line in lines)
     schema = json.loads(run("spec", "schema").output)
     assert "corpus" in schema["properties"] and "corpus" in schema["required"]
+
+
+def test_robot_info_json():
+    info = json.loads(run("robot", "info", "g1", "--json").output)
+    assert info["name"] == "g1" and info["mjcf"].endswith("robots/g1/g1.xml") and os.path.isabs(info["mjcf"])
+    assert os.path.isfile(info["mjcf"]) and info["mass"] == pytest.approx(35.11, abs=0.01)
+    knee = next(j for j in info["joints"] if j["name"] == "left_knee_joint")
+    assert knee == {"name": "left_knee_joint", "range": [-0.087267, 2.8798], "velocity_limit": 20.0,
+                    "effort_limit": 139.0}
+    assert len(info["joints"]) == 29 and "pelvis" in info["bodies"] and len(info["bodies"]) == 30
+    reduced = json.loads(run("robot", "info", "--variant", "23dof", "--json").output)
+    assert len(reduced["joints"]) == 23 and reduced["nq"] == 30
+    assert run("robot", "info", "h1").exit_code == 2

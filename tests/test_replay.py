@@ -1,0 +1,97 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from limmt.formats.unitree_csv import UnitreeCsv
+from limmt.replay import Replayer, finite_differences
+from limmt.robot import load_robot
+
+ROBOT = load_robot()
+STAND_HEIGHT = 0.79186  # pelvis height at which the zero pose stands on its soles
+
+
+@pytest.fixture(scope="module")
+def replayer() -> Replayer:
+    return Replayer()
+
+
+def standing(frames: int = 30) -> np.ndarray:
+    qpos = np.zeros((frames, ROBOT.nq))
+    qpos[:, 2] = STAND_HEIGHT
+    qpos[:, 3] = 1.0
+    return qpos
+
+
+def joint(name: str) -> int:
+    return 7 + ROBOT.joint_names.index(name)
+
+
+def test_standing_still_touches_only_the_floor(replayer):
+    result = replayer.replay(standing(), 30)
+    np.testing.assert_allclose(result.sole_height, 0.0, atol=1e-3)
+    assert result.floor_penetration.max() < 1e-4 and result.self_contacts.shape == (0, 4)
+    assert result.foot_names == ("left", "right") and result.body_pos.shape == (30, 30, 3)
+    np.testing.assert_allclose(result.joint_vel, 0.0)
+
+
+def test_a_clip_lifted_by_30_cm_has_soles_30_cm_higher(replayer):
+    base = replayer.replay(standing(), 30)
+    lifted_qpos = standing()
+    lifted_qpos[:, 2] += 0.3
+    lifted = replayer.replay(lifted_qpos, 30)
+    np.testing.assert_allclose(lifted.sole_height - base.sole_height, 0.3, atol=1e-9)
+    np.testing.assert_allclose(lifted.body_pos[..., 2] - base.body_pos[..., 2], 0.3, atol=1e-9)
+    assert lifted.floor_penetration.max() == 0.0
+
+
+def test_a_pose_sunk_5_cm_penetrates_5_cm(replayer):
+    sunk = standing()
+    sunk[:, 2] -= 0.05
+    result = replayer.replay(sunk, 30)
+    np.testing.assert_allclose(result.floor_penetration, 0.05, atol=1e-3)
+    np.testing.assert_allclose(result.sole_height, -0.05, atol=1e-3)
+
+
+def test_crossed_forearms_are_a_self_contact_and_open_arms_are_not(replayer):
+    crossed = standing(5)
+    for side, sign in (("left", 1), ("right", -1)):
+        crossed[:, joint(f"{side}_shoulder_pitch_joint")] = -0.77
+        crossed[:, joint(f"{side}_shoulder_roll_joint")] = -0.196 * sign
+        crossed[:, joint(f"{side}_shoulder_yaw_joint")] = -0.185 * sign
+        crossed[:, joint(f"{side}_elbow_joint")] = 1.766
+    result = replayer.replay(crossed, 30)
+    assert np.all(result.self_penetration > 0.01)
+    bodies = {frozenset((result.body_names[int(a)], result.body_names[int(b)])) for _, a, b, _ in result.self_contacts}
+    assert frozenset(("left_wrist_yaw_link", "right_wrist_yaw_link")) in bodies
+    opened = crossed.copy()
+    for side, sign in (("left", 1), ("right", -1)):
+        opened[:, joint(f"{side}_shoulder_roll_joint")] = 0.5 * sign
+    assert replayer.replay(opened, 30).self_contacts.shape[0] == 0
+
+
+def test_finite_differences_of_a_sine():
+    fps = 100.0
+    t = np.arange(400)[:, None] / fps
+    omega = 2 * np.pi * 1.5
+    vel, acc, jerk = finite_differences(np.sin(omega * t), fps)
+    inner = slice(5, -5)
+    np.testing.assert_allclose(vel[inner], omega * np.cos(omega * t[inner]), atol=0.01 * omega)
+    np.testing.assert_allclose(acc[inner], -omega**2 * np.sin(omega * t[inner]), atol=0.02 * omega**2)
+    np.testing.assert_allclose(jerk[inner], -omega**3 * np.cos(omega * t[inner]), atol=0.05 * omega**3)
+
+
+def test_unitrees_lafan1_retargets_stand_on_the_floor(shared_data, replayer):
+    for path in sorted((shared_data / "lafan1_g1_csv").glob("*.csv")):
+        (clip,) = UnitreeCsv().read(path, ROBOT)
+        result = replayer.replay(clip.qpos, clip.fps)
+        median = float(np.median(result.lowest_sole))
+        assert -0.002 < median < 0.008, f"{path.name}: median lowest sole {median * 1000:.1f} mm"
+        joints = clip.qpos[:, 7:]
+        limits = ROBOT.position_limits
+        assert np.all((joints >= limits[:, 0] - 1e-6) & (joints <= limits[:, 1] + 1e-6)), path.name
+
+
+def test_wrong_width_is_refused(replayer):
+    with pytest.raises(ValueError, match="qpos must be"):
+        replayer.replay(np.zeros((3, 30)), 30)
