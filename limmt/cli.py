@@ -194,6 +194,48 @@ def corpus_validate(store: Path, json_: bool) -> None:
         sys.exit(1)
 
 
+@corpus.command("show")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.argument("clip")
+@click.option("--out", "out_file", required=True, type=click.Path(path_type=Path, dir_okay=False),
+              help="The picture to write: .png for a contact sheet, .gif or .mp4 for a video.")
+@click.option("--width", type=click.IntRange(min=1), help="Frame width in pixels [default: 320 a sheet, 640 a video].")
+@click.option("--height", type=click.IntRange(min=1),
+              help="Frame height in pixels [default: 320 a sheet, 480 a video].")
+@click.option("--frames", type=click.IntRange(min=1), default=8, show_default=True,
+              help="Frames in a contact sheet, evenly spaced, first and last included.")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True),
+              help="Video frame rate [default: 30 for .mp4, 15 for .gif; at most the clip's].")
+def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, height: int | None, frames: int,
+                fps: float | None) -> None:
+    """Render clip CLIP (an index, clip_id or name) of a store as a contact sheet or a video.
+
+    The camera follows the pelvis. Rendering is offscreen with MuJoCo's OpenGL backend from MUJOCO_GL (egl when
+    unset; osmesa for pure software rendering).
+    """
+    from limmt import render
+
+    suffix = out_file.suffix.lower()
+    if suffix not in (".png", *render.VIDEO_SUFFIXES):
+        raise LimmtError(f"{out_file}: cannot tell what to write from suffix {suffix or '(none)'!r}; choose one of: "
+                         f".png (contact sheet), {', '.join(render.VIDEO_SUFFIXES)} (video)")
+    corpus = _open(store)
+    index = corpus.index_of(clip)
+    motion = corpus.read_clip(index)
+    if suffix == ".png":
+        render.contact_sheet(motion, out_file, frames=frames, width=width or 320, height=height or 320,
+                             robot=corpus.robot_name)
+        err.print(f"Wrote a contact sheet of clip {index} ({motion.name}) to {out_file}", highlight=False)
+        return
+    with Progress(TextColumn("[bold]Rendering"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=err, transient=True) as progress:
+        task = progress.add_task("", total=None)
+        count = render.write_video(motion, out_file, fps=fps, width=width or 640, height=height or 480,
+                                   robot=corpus.robot_name,
+                                   progress=lambda done, total: progress.update(task, completed=done, total=total))
+    err.print(f"Wrote {count} frames of clip {index} ({motion.name}) to {out_file}", highlight=False)
+
+
 # ------------------------------------------------------------------------------------------------------ robot
 
 

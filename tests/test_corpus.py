@@ -171,3 +171,15 @@ def test_a_clip_of_another_robot_width_is_refused(tmp_path):
     narrow = type(clip)(name="narrow", fps=30, qpos=clip.qpos[:, :30])
     with corpus.writer() as writer, pytest.raises(LimmtError, match="30 qpos columns"):
         writer.append(narrow)
+
+
+def test_clips_are_found_by_index_id_or_name(tmp_path):
+    clips = [make_clip(seed=0, name="3"), make_clip(seed=1, name="walk")]
+    corpus = make_corpus(tmp_path / "c.zarr", clips)
+    assert corpus.index_of("walk") == 1 and corpus.index_of(clips[1].content_id) == 1
+    assert corpus.index_of("3") == 0  # a name wins over the index it spells
+    assert corpus.index_of("1") == 1 and corpus.index_of(-1) == 1
+    with pytest.raises(LimmtError, match="out of range"):
+        corpus.index_of("7")
+    with pytest.raises(LimmtError, match="no clip with id or name 'run'"):
+        corpus.index_of("run")

@@ -222,7 +222,14 @@ class Corpus:
         return self._columns[name]
 
     def index_of(self, clip: str | int) -> int:
-        """The row index of a clip given by index, clip_id or name."""
+        """The row index of a clip given by index, clip_id or name.
+
+        A string of digits that is no clip's id or name is read as an index, so command lines can pass any of the
+        three (and a clip named "3" stays reachable by name).
+        """
+        if isinstance(clip, str) and clip.lstrip("-").isdigit() and not any(
+                np.any(self.clip_column(c) == clip) for c in ("clip_id", "name")):
+            clip = int(clip)
         if isinstance(clip, (int, np.integer)):
             if not -self.n_clips <= clip < self.n_clips:
                 raise LimmtError(f"{self.path}: clip index {clip} out of range (the corpus has {self.n_clips} clips)")

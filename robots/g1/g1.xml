@@ -22,7 +22,7 @@
   <default>
     <joint damping="0.05" armature="0.01" frictionloss="0.2"/>
     <default class="body">
-      <geom contype="2" conaffinity="3" rgba="0.62 0.64 0.68 1"/>
+      <geom contype="2" conaffinity="3" rgba="0.36 0.39 0.44 1"/>
     </default>
     <default class="sole">
       <geom contype="1" conaffinity="1" rgba="0.85 0.33 0.2 1"/>

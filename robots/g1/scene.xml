@@ -5,11 +5,12 @@
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
     <global azimuth="150" elevation="-20" offwidth="1280" offheight="720"/>
+    <quality shadowsize="2048"/>
   </visual>
 
   <asset>
     <texture type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="1 1 1" width="512" height="3072"/>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.7 0.72 0.75" width="300"
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.62 0.66 0.7" rgb2="0.5 0.54 0.58" width="300"
              height="300" mark="edge" markrgb="0.6 0.6 0.6"/>
     <material name="grid" texture="grid" texrepeat="8 8" texuniform="true" reflectance="0.05"/>
   </asset>
