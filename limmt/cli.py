@@ -117,6 +117,23 @@ def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None,
         sys.exit(1)
 
 
+@corpus.command("synth")
+@click.option("--clips", type=click.IntRange(min=1), required=True, help="How many clips to make.")
+@click.option("--seed", type=int, required=True, help="Seed: the same seed gives the same clips.")
+@click.option("--out", "store", required=True, type=click.Path(path_type=Path), help="The corpus store to create.")
+@click.option("--fps", type=click.FloatRange(min=1.0), default=30.0, show_default=True, help="Frame rate.")
+@click.option("--artifact-share", type=click.FloatRange(0.0, 1.0), default=0.3, show_default=True,
+              help="Share of clips with one labelled artifact.")
+def corpus_synth(clips: int, seed: int, store: Path, fps: float, artifact_share: float) -> None:
+    """Create a store of synthetic G1 clips (standing, squats, steps, walks, turns, jumps, dances), a share of them
+    with one labelled artifact each, in the columns labels/artifact, labels/artifact_magnitude and labels/behaviour."""
+    from limmt.synthetic import write_corpus
+
+    corpus = write_corpus(store, clips, seed, fps=fps, artifact_share=artifact_share,
+                          provenance={"command": "limmt " + " ".join(sys.argv[1:])})
+    err.print(f"Wrote {corpus.n_clips} synthetic clips ({corpus.n_frames} frames) to {store}", highlight=False)
+
+
 def _open(store: Path) -> Any:
     from limmt.formats.corpus import Corpus
 
