@@ -129,8 +129,12 @@ def corpus_synth(clips: int, seed: int, store: Path, fps: float, artifact_share:
     with one labelled artifact each, in the columns labels/artifact, labels/artifact_magnitude and labels/behaviour."""
     from limmt.synthetic import write_corpus
 
-    corpus = write_corpus(store, clips, seed, fps=fps, artifact_share=artifact_share,
-                          provenance={"command": "limmt " + " ".join(sys.argv[1:])})
+    with Progress(TextColumn("[bold]Synthesizing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=err, transient=True) as progress:
+        task = progress.add_task("", total=clips)
+        corpus = write_corpus(store, clips, seed, fps=fps, artifact_share=artifact_share,
+                              provenance={"command": "limmt " + " ".join(sys.argv[1:])},
+                              on_clip=lambda done: progress.update(task, completed=done))
     err.print(f"Wrote {corpus.n_clips} synthetic clips ({corpus.n_frames} frames) to {store}", highlight=False)
 
 

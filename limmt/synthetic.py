@@ -570,18 +570,22 @@ def synthesize(clips: int, seed: int, *, fps: float = 30.0, artifact_share: floa
 
 
 def write_corpus(path: str | Path, clips: int, seed: int, *, fps: float = 30.0, artifact_share: float = 0.3,
-                 provenance: dict[str, Any] | None = None) -> Corpus:
+                 provenance: dict[str, Any] | None = None, on_clip: Callable[[int], None] | None = None) -> Corpus:
     """A new corpus store at ``path`` of synthetic clips with the columns ``labels/artifact`` (str),
-    ``labels/artifact_magnitude`` (float, units in the module docstring) and ``labels/behaviour`` (str)."""
+    ``labels/artifact_magnitude`` (float, units in the module docstring) and ``labels/behaviour`` (str).
+
+    ``on_clip`` is called with the number of clips made so far, for progress display."""
     config = {"clips": clips, "seed": seed, "fps": fps, "artifact_share": artifact_share}
     corpus = Corpus.create(path, load_robot("g1"))
     artifacts, magnitudes, behaviours = [], [], []
     with corpus.writer(provenance={**(provenance or {}), "synthetic": config}) as writer:
-        for item in synthesize(clips, seed, fps=fps, artifact_share=artifact_share):
+        for done, item in enumerate(synthesize(clips, seed, fps=fps, artifact_share=artifact_share), start=1):
             if writer.append(item.clip):  # a repeat of a stored motion is skipped; its labels must be too
                 artifacts.append(item.artifact)
                 magnitudes.append(item.magnitude)
                 behaviours.append(item.behaviour)
+            if on_clip is not None:
+                on_clip(done)
     producer = Producer(name="synthetic", version=VERSION, config=config)
     corpus.write_column("labels/artifact", artifacts, producer)
     corpus.write_column("labels/artifact_magnitude", np.array(magnitudes, dtype=np.float64), producer)
