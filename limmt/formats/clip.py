@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,7 +39,7 @@ class Clip:
         qpos = np.ascontiguousarray(self.qpos, dtype=np.float32)
         if qpos.ndim != 2 or qpos.shape[1] <= ROOT_DIM:
             raise ValueError(f"clip {self.name!r}: qpos must be (T, 7 + ndof), got shape {qpos.shape}")
-        if not (np.isfinite(self.fps) and self.fps > 0):
+        if not (math.isfinite(self.fps) and self.fps > 0):
             raise ValueError(f"clip {self.name!r}: fps must be positive, got {self.fps}")
         object.__setattr__(self, "qpos", qpos)
         object.__setattr__(self, "fps", float(self.fps))

@@ -22,6 +22,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -45,6 +46,7 @@ from limmt.formats.metadata import (
     summarize,
 )
 from limmt.formats.producer import Producer
+from limmt.formats.shards import frame_reader
 from limmt.robot import RobotSpec, load_robot
 
 FRAME_CHUNK = 8192
@@ -101,9 +103,11 @@ class Corpus:
         self._root = root
         self._lock = WriterLock(path)
         self._columns: dict[str, np.ndarray] = {}
+        self._label_lists: dict[str, list[Any]] | None = None
         self._attrs: dict[str, Any] = dict(root.attrs)
         # Held, not looked up per read: each lookup re-reads the array's metadata from the store.
         self._frames: zarr.Array = root["frames/qpos"]
+        self._reader = frame_reader(self._frames)
 
     # ----------------------------------------------------------------------------------------------- opening
 
@@ -165,7 +169,8 @@ class Corpus:
         self._root = zarr.open_group(self.path, mode="r+" if not self._root.read_only else "r", zarr_format=3)
         self._attrs = dict(self._root.attrs)
         self._frames = self._root["frames/qpos"]
-        self._columns.clear()
+        self._reader = frame_reader(self._frames)
+        self._forget_columns()
 
     @property
     def attrs(self) -> dict[str, Any]:
@@ -247,15 +252,29 @@ class Corpus:
         """The raw (F', nq) float32 qpos array; rows past ``n_frames`` belong to no clip (an unfinished write)."""
         return self._frames
 
+    def read_frames(self, lo: int, hi: int) -> np.ndarray:
+        """(hi - lo, nq) float32 qpos rows ``lo`` to ``hi`` (straight from the shard files when the store is local)."""
+        if not 0 <= lo <= hi <= self.n_frames:
+            raise LimmtError(f"{self.path}: frames {lo}..{hi} are outside the corpus's {self.n_frames} frames")
+        return self._reader.read(lo, hi) if self._reader is not None else self._frames[lo:hi]
+
+    def _forget_columns(self) -> None:
+        self._columns.clear()
+        self._label_lists = None
+
+    def _labels(self) -> dict[str, list[Any]]:
+        """The label columns as Python lists, made once: building a clip then costs no numpy scalar conversions."""
+        if self._label_lists is None:
+            names = ("name", "fps", "source", "split", "file", "missing_joints")
+            self._label_lists = {name: self.clip_column(name).tolist() for name in names}
+        return self._label_lists
+
     def _clip_at(self, index: int, qpos: np.ndarray) -> Clip:
-        missing = str(self.clip_column("missing_joints")[index])
+        labels = self._labels()
+        missing = labels["missing_joints"][index]
         return Clip(
-            name=str(self.clip_column("name")[index]),
-            fps=float(self.clip_column("fps")[index]),
-            qpos=qpos,
-            source=str(self.clip_column("source")[index]),
-            split=str(self.clip_column("split")[index]),
-            file=str(self.clip_column("file")[index]),
+            name=labels["name"][index], fps=labels["fps"][index], qpos=qpos, source=labels["source"][index],
+            split=labels["split"][index], file=labels["file"][index],
             missing_joints=tuple(missing.split(",")) if missing else (),
         )
 
@@ -264,7 +283,7 @@ class Corpus:
         index = self.index_of(clip)
         start = int(self.clip_column("start")[index])
         length = int(self.clip_column("length")[index])
-        return self._clip_at(index, self.frames[start : start + length])
+        return self._clip_at(index, self.read_frames(start, start + length))
 
     def read_clips(self, indices: Sequence[int] | np.ndarray) -> list[Clip]:
         """Many clips by index, in the order given; neighbouring clips are fetched in one read."""
@@ -274,24 +293,37 @@ class Corpus:
                    block_frames: int = FRAMES_PER_SHARD) -> Iterator[Clip]:
         """Yield clips (all, or ``indices`` in the order given), reading frames in blocks of about ``block_frames``.
 
-        Clips whose frames lie close together are served from one read, so a full pass decodes each chunk once.
+        Clips whose frames lie close together are served from one read, so a full pass decodes each chunk once; the
+        next block is read in the background while the clips of the current one are handed out.
         """
         order = np.arange(self.n_clips) if indices is None else np.asarray(indices, dtype=np.int64)
         if order.size and (order.min() < 0 or order.max() >= self.n_clips):
             raise LimmtError(f"{self.path}: clip index out of range (the corpus has {self.n_clips} clips)")
-        starts = self.clip_column("start")[order]
-        ends = starts + self.clip_column("length")[order]
+        starts = self.clip_column("start")[order].tolist()
+        lengths = self.clip_column("length")[order].tolist()
+        ends = [start + length for start, length in zip(starts, lengths)]
+        blocks = []  # (first, past-the-last) positions in `order` of the clips that one read serves
         i = 0
-        while i < order.size:
-            # Serve the run of requested clips that fits in one block from a single read; only one block is alive.
-            lo, hi, j = int(starts[i]), int(ends[i]), i + 1
-            while j < order.size and starts[j] >= lo and ends[j] - lo <= block_frames:
-                hi = max(hi, int(ends[j]))
+        while i < len(starts):
+            lo, j = starts[i], i + 1
+            while j < len(starts) and starts[j] >= lo and ends[j] - lo <= block_frames:
                 j += 1
-            block = self.frames[lo:hi]
-            for k in range(i, j):
-                yield self._clip_at(int(order[k]), block[starts[k] - lo : ends[k] - lo])
+            blocks.append((i, j))
             i = j
+        order_list = order.tolist()
+
+        def read(block: tuple[int, int]) -> tuple[int, np.ndarray]:
+            first, last = block
+            lo = starts[first]
+            return lo, self.read_frames(lo, max(ends[first:last]))
+
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="limmt-prefetch") as prefetch:
+            pending = prefetch.submit(read, blocks[0]) if blocks else None
+            for number, (first, last) in enumerate(blocks):
+                lo, frames = pending.result()
+                pending = prefetch.submit(read, blocks[number + 1]) if number + 1 < len(blocks) else None
+                for k in range(first, last):
+                    yield self._clip_at(order_list[k], frames[starts[k] - lo : ends[k] - lo])
 
     # ----------------------------------------------------------------------------------------------- writing
 
@@ -307,7 +339,7 @@ class Corpus:
     def _commit(self, **attrs: Any) -> None:
         self._root.attrs.update(attrs)
         self._attrs.update(attrs)
-        self._columns.clear()
+        self._forget_columns()
 
     def add_provenance(self, action: str, details: dict[str, Any] | None = None) -> None:
         """Append a record (action, limmt version, time, details) to the store's provenance list."""
