@@ -43,3 +43,11 @@ def test_robot_clip_assembles_normalises_and_names_missing_joints():
     with pytest.raises(ValueError, match="root position must be \\(T, 3\\)"):
         robot_clip(ROBOT, name="x", fps=30, root_pos=np.zeros((2, 2)), root_quat_wxyz=quat[:2],
                    joints=np.zeros((2, 29)))
+
+
+def test_a_stored_clip_equals_a_checked_one():
+    clip = make_clip(seed=2)
+    stored = Clip.stored(clip.name, clip.fps, clip.qpos, clip.source, clip.split, clip.file, clip.missing_joints)
+    assert stored.__dict__.keys() == clip.__dict__.keys()
+    assert all(np.array_equal(getattr(stored, k), getattr(clip, k)) for k in clip.__dict__)
+    assert stored.content_id == clip.content_id

@@ -44,6 +44,16 @@ class Clip:
         object.__setattr__(self, "qpos", qpos)
         object.__setattr__(self, "fps", float(self.fps))
 
+    @classmethod
+    def stored(cls, name: str, fps: float, qpos: np.ndarray, source: str, split: str, file: str,
+               missing_joints: tuple[str, ...]) -> Clip:
+        """A clip read back from a corpus, whose fields were checked when it was written: built without checking
+        again, which matters when a pass hands out a million clips. ``qpos`` must be C-contiguous float32."""
+        clip = object.__new__(cls)
+        clip.__dict__.update(name=name, fps=fps, qpos=qpos, source=source, split=split, file=file,
+                             missing_joints=missing_joints)
+        return clip
+
     @property
     def length(self) -> int:
         """Number of frames."""

@@ -272,11 +272,9 @@ class Corpus:
     def _clip_at(self, index: int, qpos: np.ndarray) -> Clip:
         labels = self._labels()
         missing = labels["missing_joints"][index]
-        return Clip(
-            name=labels["name"][index], fps=labels["fps"][index], qpos=qpos, source=labels["source"][index],
-            split=labels["split"][index], file=labels["file"][index],
-            missing_joints=tuple(missing.split(",")) if missing else (),
-        )
+        return Clip.stored(labels["name"][index], labels["fps"][index], qpos, labels["source"][index],
+                           labels["split"][index], labels["file"][index],
+                           tuple(missing.split(",")) if missing else ())
 
     def read_clip(self, clip: str | int) -> Clip:
         """One clip, by index, clip_id or name."""
@@ -311,6 +309,7 @@ class Corpus:
             blocks.append((i, j))
             i = j
         order_list = order.tolist()
+        clip_at = self._clip_at
 
         def read(block: tuple[int, int]) -> tuple[int, np.ndarray]:
             first, last = block
@@ -323,7 +322,7 @@ class Corpus:
                 lo, frames = pending.result()
                 pending = prefetch.submit(read, blocks[number + 1]) if number + 1 < len(blocks) else None
                 for k in range(first, last):
-                    yield self._clip_at(order_list[k], frames[starts[k] - lo : ends[k] - lo])
+                    yield clip_at(order_list[k], frames[starts[k] - lo : ends[k] - lo])
 
     # ----------------------------------------------------------------------------------------------- writing
 
