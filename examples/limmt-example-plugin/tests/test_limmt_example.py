@@ -1,8 +1,8 @@
 from __future__ import annotations
 
+import limmt_example
 import numpy as np
 
-import limmt_example
 from limmt.formats import Corpus
 from limmt.formats.importer import import_files
 from limmt.plugins import get_registry
