@@ -37,6 +37,7 @@ from pydantic_core import PydanticCustomError
 
 from limmt import yamlpos
 from limmt.errors import LimmtError, PluginError, SpecError, UnknownChoiceError
+from limmt.executor import DaskExecutorSpec, LocalExecutorSpec
 from limmt.plugins import get_registry
 from limmt.plugins.registry import KIND_SINGULAR, Component, Registry
 
@@ -71,13 +72,6 @@ class CorpusSection(_Strict):
     source: FilesSource | None = None
 
 
-class LocalExecutor(_Strict):
-    """Run on this machine; ``workers`` processes (default: one per CPU)."""
-
-    type: Literal["local"]
-    workers: int | None = Field(default=None, ge=1)
-
-
 class Export(_Strict):
     """Write a selection (all kept clips when ``selection`` is not given) to ``out`` in format ``type``."""
 
@@ -100,7 +94,7 @@ class Spec(_Strict):
     """A validated spec. ``spec_model`` subclasses it per registry; stage fields then hold component configs."""
 
     corpus: CorpusSection
-    executor: LocalExecutor | None = None
+    executor: LocalExecutorSpec | DaskExecutorSpec | None = None
     score: BaseModel | None = None
     embed: BaseModel | None = None
     select: dict[str, BaseModel] | None = None
@@ -176,7 +170,8 @@ def spec_model(registry: Registry | None = None) -> type[Spec]:
     export = create_model("Export", __base__=Export, type=(_choice("format", "formats", formats), ...))
     return create_model(
         "Spec", __base__=Spec, corpus=(corpus, ...),
-        executor=(_tagged("executor", "executors", {"local": LocalExecutor}) | None, None),
+        executor=(_tagged("executor", "executors", {"local": LocalExecutorSpec, "dask": DaskExecutorSpec}) | None,
+                  None),
         score=(stages["score"] | None, None), embed=(stages["embed"] | None, None),
         select=(dict[str, sampler] | None, None), export=(list[export] | None, None),
         track=(stages["track"] | None, None))

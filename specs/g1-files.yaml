@@ -9,4 +9,4 @@ corpus:
     source: lafan1        # dataset label stored with each clip
     split: train
 executor:
-  type: local
+  type: local             # or {type: dask, address: tcp://HOST:8786} for a Dask cluster

@@ -159,7 +159,7 @@ def test_missing_type_lists_the_choices(registry: Registry, tmp_path: Path) -> N
     found = problems("corpus: {store: s}\nscore:\n  threshold: 80\nexecutor: local\n", registry, tmp_path)
     assert found == [
         (2, 1, "missing key 'type' naming the scorer; choose one of: fake, plain"),
-        (4, 11, "expected a mapping with a 'type' key naming the executor; choose one of: local"),
+        (4, 11, "expected a mapping with a 'type' key naming the executor; choose one of: dask, local"),
     ]
 
 
@@ -247,3 +247,13 @@ def test_default_registry_is_the_process_wide_one(tmp_path: Path) -> None:
         assert parse_spec("corpus: {store: s}\nscore: {type: fake, threshold: 1}\n").score.threshold == 1
     finally:
         set_plugin_manager(previous)
+
+
+def test_executor_is_local_or_dask():
+    registry = build_plugin_manager(load_entrypoints=False).registry
+    spec = parse_spec("corpus: {store: c.zarr}\nexecutor: {type: dask, address: 'tcp://10.0.0.5:8786'}\n",
+                      registry=registry)
+    assert spec.executor.type == "dask" and spec.executor.address == "tcp://10.0.0.5:8786"
+    with pytest.raises(SpecError) as caught:
+        parse_spec("corpus: {store: c.zarr}\nexecutor: {type: ray}\n", registry=registry)
+    assert caught.value.problems == [(2, 18, "unknown executor type 'ray'; choose one of: dask, local")]
