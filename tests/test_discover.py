@@ -55,3 +55,12 @@ def test_sniffing_decides_between_formats_that_share_a_suffix(tmp_path, shared_d
     found = discover([tmp_path / "amass.npz", shared_data / "holosoma"], pm.registry)
     assert [(p.name, f.name) for p, f in found.files] == [("amass.npz", "other_npz"),
                                                           ("sub3_largebox_003_mj.npz", "beyondmimic_npz")]
+
+
+def test_glob_patterns_expand(tmp_path):
+    (tmp_path / "a").mkdir()
+    for name in ("a/x.csv", "a/y.csv", "a/z.npz"):
+        (tmp_path / name).write_text("1")
+    found = discover([str(tmp_path / "a" / "*.csv"), str(tmp_path / "b" / "*.csv")], REGISTRY)
+    assert [p.name for p, _ in found.files] == ["x.csv", "y.csv"]
+    assert [(p.name, r) for p, r in found.problems] == [("*.csv", "no file or folder matches this pattern")]

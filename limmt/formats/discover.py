@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import glob
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +27,7 @@ class Discovery:
 
 
 def discover(paths: Iterable[str | Path], registry: Registry, format_name: str | None = None) -> Discovery:
-    """Expand files and folders (recursively) into motion files with their formats.
+    """Expand files, folders (recursively) and glob patterns into motion files with their formats.
 
     With ``format_name`` every file is read as that format; otherwise by suffix, with ``sniff`` deciding among
     formats that share one. Raises ``UnknownChoiceError`` for a ``format_name`` that is not registered.
@@ -36,7 +37,7 @@ def discover(paths: Iterable[str | Path], registry: Registry, format_name: str |
     suffixes = set(forced.suffixes) if forced else {s for f in formats for s in f.suffixes}
     found = Discovery()
     seen: set[Path] = set()
-    for given in map(Path, paths):
+    for given in _expand_globs(paths, found):
         if given.is_dir():
             candidates = sorted(p for p in given.rglob("*") if p.is_file())
             readable = [p for p in candidates if p.suffix.lower() in suffixes]
@@ -57,6 +58,21 @@ def discover(paths: Iterable[str | Path], registry: Registry, format_name: str |
             else:
                 found.files.append((path, fmt))
     return found
+
+
+def _expand_globs(paths: Iterable[str | Path], found: Discovery) -> list[Path]:
+    """The paths, with glob patterns (``data/**/*.csv``) that name no existing path replaced by their matches."""
+    expanded = []
+    for given in paths:
+        text = str(given)
+        if Path(text).exists() or not any(ch in text for ch in "*?["):
+            expanded.append(Path(text))
+            continue
+        matches = sorted(glob.glob(text, recursive=True))
+        if not matches:
+            found.problems.append((Path(text), "no file or folder matches this pattern"))
+        expanded += map(Path, matches)
+    return expanded
 
 
 def _detect(path: Path, formats: list[MotionFormat]) -> MotionFormat | None:
