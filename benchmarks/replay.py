@@ -1,7 +1,7 @@
 """Replay speed: ``Replayer.replay`` frames/s on one core, against a bare loop of ``mj_kinematics`` + ``mj_collision``
 over the same frames in the same run (the floor under what any replay can do).
 
-    python benchmarks/replay.py                 # the LaFAN1 G1 clips in ../shared/data, else a generated clip
+    python benchmarks/replay.py                 # the LaFAN1 G1 clips in ../shared/data, else a synthetic walk
     python benchmarks/replay.py --frames 20000
 """
 
@@ -18,22 +18,20 @@ import numpy as np
 from limmt.formats.unitree_csv import UnitreeCsv
 from limmt.replay import Replayer
 from limmt.robot import load_robot
-from limmt.testing import make_clip
+from limmt.synthetic import Synthesizer
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "lafan1_g1_csv"
 
 
 def motion(frames: int) -> tuple[np.ndarray, str]:
-    """(frames, 36) qpos of real G1 motion when ../shared/data is there, else of a generated clip."""
+    """(frames, 36) qpos of real G1 motion when ../shared/data is there, else of a synthetic walk."""
     robot = load_robot()
     if DATA.is_dir():
         tracks = [UnitreeCsv().read(p, robot)[0].qpos for p in sorted(DATA.glob("*.csv"))]
         qpos = np.concatenate(tracks)
         return np.resize(qpos, (frames, qpos.shape[1])), "Unitree's LaFAN1 G1 retargets"
-    clip = make_clip(frames=frames)
-    qpos = clip.qpos.copy()
-    qpos[:, 2] = 0.79
-    return qpos, "a generated clip"
+    qpos = Synthesizer().clip(0, 0, behaviour="walk", artifact_share=0.0).clip.qpos
+    return np.resize(qpos, (frames, qpos.shape[1])), "a synthetic walk"
 
 
 def bare_loop(model: mujoco.MjModel, qpos: np.ndarray) -> None:
