@@ -33,6 +33,11 @@ def register_formats(register: Register) -> None:
 
 
 @hookspec
+def register_penalties(register: Register) -> None:
+    """Register physics penalty terms (subclasses of ``limmt.penalties.PenaltyTerm``) for the physics scorer."""
+
+
+@hookspec
 def register_scorers(register: Register) -> None:
     """Register clip scorers (Stage I): physics feasibility and its penalty terms."""
 

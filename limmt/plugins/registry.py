@@ -7,10 +7,10 @@ from typing import Any
 
 from limmt.errors import UnknownChoiceError
 
-KINDS = ("formats", "scorers", "embedders", "samplers", "trackers")
+KINDS = ("formats", "penalties", "scorers", "embedders", "samplers", "trackers")
 """Component kinds, each with its ``register_<kind>`` hook."""
 
-KIND_SINGULAR = {"formats": "format", "scorers": "scorer", "embedders": "embedder", "samplers": "sampler",
+KIND_SINGULAR = {"formats": "format", "penalties": "penalty term", "scorers": "scorer", "embedders": "embedder", "samplers": "sampler",
                  "trackers": "tracker"}
 
 
