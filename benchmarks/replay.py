@@ -65,7 +65,8 @@ def main() -> None:
     print(f"  bare mj_kinematics + mj_collision loop  {args.frames / bare_s:9.0f} frames/s")
     print(f"  Replayer.replay                         {args.frames / replay_s:9.0f} frames/s")
     ratio = bare_s / replay_s
-    print(f"  ratio replay / bare loop                {ratio:9.2f}   goal >= 0.7  {'met' if ratio >= 0.7 else 'NOT met'}")
+    verdict = "met" if ratio >= 0.7 else "NOT met"
+    print(f"  ratio replay / bare loop                {ratio:9.2f}   goal >= 0.7  {verdict}")
 
 
 if __name__ == "__main__":

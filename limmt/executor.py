@@ -104,10 +104,8 @@ class DaskExecutor(Executor):
     name = "dask"
 
     def __init__(self, address: str | Any, *, timeout_s: float = 20.0) -> None:
-        try:
-            import distributed
-        except ImportError as error:
-            raise LimmtError("the dask executor needs the distributed package: pip install 'dask[distributed]'") from error
+        import distributed  # imported here: it takes a second, and most runs are local
+
         if isinstance(address, distributed.Client):
             self._client, self._own_client = address, False
         else:

@@ -24,7 +24,8 @@ def test_reads_exactly_what_zarr_reads(tmp_path, small_shards):
     reader = frame_reader(corpus.frames)
     assert reader is not None and reader.shard_rows == 64 and reader.chunk_rows == 16
     rng = np.random.default_rng(0)
-    for lo, hi in [(0, corpus.n_frames), (0, 0), (5, 6), (63, 65), (64, 128), *rng.integers(0, corpus.n_frames, (50, 2))]:
+    ranges = [(0, corpus.n_frames), (0, 0), (5, 6), (63, 65), (64, 128), *rng.integers(0, corpus.n_frames, (50, 2))]
+    for lo, hi in ranges:
         lo, hi = sorted((int(lo), int(hi)))
         np.testing.assert_array_equal(reader.read(lo, hi), corpus.frames[lo:hi])
 

@@ -233,8 +233,8 @@ def test_json_schema_follows_the_registry(registry: Registry) -> None:
 
 
 def test_wrong_value_type_is_prefixed_by_its_key_path(registry: Registry, tmp_path: Path) -> None:
-    found = problems("corpus: {store: s}\nexport:\n  - {type: unitree_csv, out: o}\n  - {type: unitree_csv, out: [x]}\n",
-                     registry, tmp_path)
+    text = "corpus: {store: s}\nexport:\n  - {type: unitree_csv, out: o}\n  - {type: unitree_csv, out: [x]}\n"
+    found = problems(text, registry, tmp_path)
     assert len(found) == 1 and found[0][:2] == (4, 30)
     assert found[0][2].startswith("export[1].out: Input is not a valid path")
 

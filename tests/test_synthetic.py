@@ -49,7 +49,8 @@ def test_same_seed_same_clips_and_clip_i_does_not_depend_on_the_count() -> None:
     other = list(synthesize(6, seed=4))
     for a, b in zip(first, again):
         assert a.clip.qpos.tobytes() == b.clip.qpos.tobytes()
-        assert (a.behaviour, a.artifact, a.magnitude, a.clip.name) == (b.behaviour, b.artifact, b.magnitude, b.clip.name)
+        assert (a.behaviour, a.artifact, a.magnitude) == (b.behaviour, b.artifact, b.magnitude)
+        assert a.clip.name == b.clip.name
     assert all(a.clip.qpos.tobytes() != b.clip.qpos.tobytes() for a, b in zip(first, other))
 
 

@@ -45,7 +45,8 @@ class MotionFormat(ABC):
 
 
 def clip_from_file(path: Path, robot: RobotSpec, **parts: Any) -> Clip:
-    """``robot_clip`` for a clip read from ``path`` (named after its stem), any problem raised as a ``MotionFileError``."""
+    """``robot_clip`` for a clip read from ``path`` (named after its stem); any problem becomes a
+    ``MotionFileError``."""
     try:
         return robot_clip(robot, name=path.stem, file=str(path), **parts)
     except (ValueError, TypeError, LimmtError) as error:

@@ -27,7 +27,7 @@ def read_pickled_motion(path: Path, load: Callable[[Path], Any], what: str, keys
         raise MotionFileError(path, f"not a readable {what} (truncated or corrupt?): {error}") from None
     if not isinstance(data, dict):
         shape = getattr(data, "shape", None)
-        found = f"a {getattr(data, 'dtype', type(data).__name__)} array of shape {shape}" if shape else type(data).__name__
+        found = f"a {getattr(data, 'dtype', '')} array of shape {shape}" if shape else type(data).__name__
         raise MotionFileError(path, f"holds {found}, not a {what} dict of {', '.join(keys)}")
     missing = [k for k in keys if k not in data]
     if missing:

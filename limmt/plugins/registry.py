@@ -10,8 +10,8 @@ from limmt.errors import UnknownChoiceError
 KINDS = ("formats", "penalties", "scorers", "embedders", "samplers", "trackers")
 """Component kinds, each with its ``register_<kind>`` hook."""
 
-KIND_SINGULAR = {"formats": "format", "penalties": "penalty term", "scorers": "scorer", "embedders": "embedder", "samplers": "sampler",
-                 "trackers": "tracker"}
+KIND_SINGULAR = {"formats": "format", "penalties": "penalty term", "scorers": "scorer", "embedders": "embedder",
+                 "samplers": "sampler", "trackers": "tracker"}
 
 
 @dataclass(frozen=True)
