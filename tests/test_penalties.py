@@ -6,7 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from limmt.plugins.builtin.penalties import Floating, FloatingConfig, Penetration, SelfCollision, VelocityViolation
+from limmt.plugins.builtin.penalties import (
+    Floating,
+    FloatingConfig,
+    FootSliding,
+    Penetration,
+    SelfCollision,
+    VelocityViolation,
+)
 from limmt.plugins.manager import build_plugin_manager
 from limmt.replay import Replayer
 from limmt.robot import load_robot
@@ -30,7 +37,7 @@ def standing(seconds: float, fps: float = 30.0) -> np.ndarray:
 
 def test_builtin_terms_are_registered_plugins():
     registry = build_plugin_manager(load_entrypoints=False).registry
-    assert set(registry.names("penalties")) >= {"floating", "penetration", "velocity", "self_collision"}
+    assert set(registry.names("penalties")) >= {"floating", "penetration", "velocity", "foot_sliding", "self_collision"}
     assert registry.get("penalties", "penetration").package == "limmt"
 
 
@@ -90,3 +97,25 @@ def test_self_collision_of_two_links_pushed_together(replayer):
     term = SelfCollision()(replayer.replay(crossed, 30.0), ROBOT)
     assert term == pytest.approx(depth * 100, rel=1e-6)  # the only self contact of the pose, in cm
     assert SelfCollision()(replayer.replay(standing(1.0), 30.0), ROBOT) == 0.0
+
+
+def test_foot_sliding_of_feet_dragged_at_half_a_metre_a_second_1_cm_up(replayer):
+    dragged = standing(2.0)
+    dragged[:, 2] += 0.01
+    dragged[:, 0] = 0.5 * np.arange(dragged.shape[0]) / 30.0
+    assert FootSliding()(replayer.replay(dragged, 30.0), ROBOT) == pytest.approx(50.0, rel=1e-6)
+    assert FootSliding()(replayer.replay(standing(2.0), 30.0), ROBOT) == 0.0
+    lifted = dragged.copy()
+    lifted[:, 2] += 0.1  # the same drag 11 cm up: nothing is planted, so nothing slides
+    assert FootSliding()(replayer.replay(lifted, 30.0), ROBOT) == 0.0
+
+
+def test_foot_sliding_tells_planted_real_feet_from_injected_drift(shared_data, replayer):
+    from limmt.formats.unitree_csv import UnitreeCsv
+
+    term = FootSliding()
+    (walk,) = UnitreeCsv().read(shared_data / "lafan1_g1_csv" / "walk1_subject1.csv", ROBOT)
+    real = term(replayer.replay(walk.qpos, walk.fps), ROBOT)
+    drifting = Synthesizer().clip(1, 3000, artifact="foot_sliding")
+    injected = term(replayer.replay(drifting.clip.qpos, drifting.clip.fps), ROBOT)
+    assert real < 10.0 and injected > 2 * real

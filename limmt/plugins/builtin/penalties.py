@@ -68,6 +68,38 @@ class VelocityViolation(PenaltyTerm):
         return float(excess[over].mean()) if over.any() else 0.0
 
 
+class FootSlidingConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    contact_height: float = Field(0.02, gt=0, description="m: a foot whose lowest sole point is lower can be planted")
+    max_vertical_speed: float = Field(0.1, gt=0, description="m/s: a foot rising or landing faster is not planted")
+
+
+class FootSliding(PenaltyTerm):
+    """How fast planted feet slide: the median horizontal speed of a foot over the frames in which it is planted
+    (sole below ``contact_height`` and hardly moving vertically), both feet pooled; 0 when no foot is ever planted.
+
+    The median, not the paper's plain mean below 5 cm: lift-off and touch-down frames move fast while still near the
+    floor, and on Unitree's LaFAN1 retargets they make the mean 17-37 cm/s even though the planted foot moves 3-7
+    cm/s (median), which is what a tracker has to follow.
+    """
+
+    name = "foot_sliding"
+    unit = "cm/s"
+    description = "median horizontal speed of planted feet"
+    Config = FootSlidingConfig
+
+    def __call__(self, replay: Replay, robot: RobotSpec) -> float:
+        if replay.length < 2:
+            return 0.0
+        velocity = np.gradient(replay.foot_pos, 1.0 / replay.fps, axis=0)  # (T, F, 3) m/s
+        planted = (replay.sole_height < self.config.contact_height) & (
+            np.abs(velocity[..., 2]) < self.config.max_vertical_speed)
+        if not planted.any():
+            return 0.0
+        return float(np.median(np.linalg.norm(velocity[..., :2], axis=-1)[planted]) * 100.0)
+
+
 class SelfCollision(PenaltyTerm):
     """Mean over frames of the summed depth of the robot's self contacts (links pushed into each other)."""
 
@@ -81,5 +113,5 @@ class SelfCollision(PenaltyTerm):
 
 @limmt.hookimpl
 def register_penalties(register: Register) -> None:
-    for term in (Floating, Penetration, VelocityViolation, SelfCollision):
+    for term in (Floating, Penetration, VelocityViolation, FootSliding, SelfCollision):
         register(term)
