@@ -16,11 +16,9 @@ from limmt.plugins.builtin.penalties import (
 )
 from limmt.plugins.manager import build_plugin_manager
 from limmt.replay import Replayer
-from limmt.robot import load_robot
 from limmt.synthetic import Synthesizer
 
-ROBOT = load_robot()
-STAND_HEIGHT = 0.79186
+from .poses import ROBOT, cross_forearms, joint_column, standing
 
 
 @pytest.fixture(scope="module")
@@ -28,11 +26,8 @@ def replayer() -> Replayer:
     return Replayer()
 
 
-def standing(seconds: float, fps: float = 30.0) -> np.ndarray:
-    qpos = np.zeros((int(round(seconds * fps)), ROBOT.nq))
-    qpos[:, 2] = STAND_HEIGHT
-    qpos[:, 3] = 1.0
-    return qpos
+def standing_for(seconds: float, fps: float = 30.0) -> np.ndarray:
+    return standing(int(round(seconds * fps)))
 
 
 def test_builtin_terms_are_registered_plugins():
@@ -42,12 +37,12 @@ def test_builtin_terms_are_registered_plugins():
 
 
 def test_floating_a_clip_lifted_30_cm_for_1_s_of_4(replayer):
-    qpos = standing(4.0)
+    qpos = standing_for(4.0)
     qpos[30:60, 2] += 0.3
     replay = replayer.replay(qpos, 30.0)
     assert Floating()(replay, ROBOT) == pytest.approx(0.25)
     assert Floating(FloatingConfig(window_s=1.5))(replay, ROBOT) == 0.0  # a stretch shorter than the window is free
-    hop = standing(4.0)
+    hop = standing_for(4.0)
     hop[30:39, 2] += 0.3  # 0.3 s in the air: a jump's flight
     assert Floating()(replayer.replay(hop, 30.0), ROBOT) == 0.0
 
@@ -60,33 +55,29 @@ def test_a_real_jump_is_not_floating(replayer):
 
 
 def test_penetration_of_a_pose_sunk_2_cm(replayer):
-    sunk = standing(2.0)
+    sunk = standing_for(2.0)
     sunk[:, 2] -= 0.02
     assert Penetration()(replayer.replay(sunk, 30.0), ROBOT) == pytest.approx(0.02, abs=1e-4)
-    half = standing(2.0)
+    half = standing_for(2.0)
     half[:30, 2] -= 0.02
     assert Penetration()(replayer.replay(half, 30.0), ROBOT) == pytest.approx(0.01, abs=1e-4)
-    assert Penetration()(replayer.replay(standing(1.0), 30.0), ROBOT) < 1e-4
+    assert Penetration()(replayer.replay(standing_for(1.0), 30.0), ROBOT) < 1e-4
 
 
 def test_velocity_a_joint_moving_10_percent_over_its_limit(replayer):
     fps = 500.0
-    joint = ROBOT.joint_names.index("left_hip_yaw_joint")
-    limit = ROBOT.velocity_limits[joint]
-    qpos = standing(0.1, fps)
+    column = joint_column("left_hip_yaw_joint")
+    limit = ROBOT.velocity_limits[column - 7]
+    qpos = standing_for(0.1, fps)
     t = np.arange(qpos.shape[0]) / fps
-    qpos[:, 7 + joint] = -1.5 + 1.1 * limit * t  # stays inside the ±2.76 rad range for the 0.1 s
+    qpos[:, column] = -1.5 + 1.1 * limit * t  # stays inside the ±2.76 rad range for the 0.1 s
     assert VelocityViolation()(replayer.replay(qpos, fps), ROBOT) == pytest.approx(0.1 * limit, rel=1e-6)
-    qpos[:, 7 + joint] = -1.5 + 0.9 * limit * t
+    qpos[:, column] = -1.5 + 0.9 * limit * t
     assert VelocityViolation()(replayer.replay(qpos, fps), ROBOT) == 0.0
 
 
 def test_self_collision_of_two_links_pushed_together(replayer):
-    crossed = standing(1.0)
-    for side, sign in (("left", 1), ("right", -1)):
-        for name, value in (("shoulder_pitch", -0.77), ("shoulder_roll", -0.196 * sign),
-                            ("shoulder_yaw", -0.185 * sign), ("elbow", 1.766)):
-            crossed[:, 7 + ROBOT.joint_names.index(f"{side}_{name}_joint")] = value
+    crossed = cross_forearms(standing(30))
     # The depth MuJoCo reports for the two hands, computed on its own.
     model = replayer.model
     data = mujoco.MjData(model)
@@ -96,15 +87,15 @@ def test_self_collision_of_two_links_pushed_together(replayer):
     assert depth > 0.01
     term = SelfCollision()(replayer.replay(crossed, 30.0), ROBOT)
     assert term == pytest.approx(depth * 100, rel=1e-6)  # the only self contact of the pose, in cm
-    assert SelfCollision()(replayer.replay(standing(1.0), 30.0), ROBOT) == 0.0
+    assert SelfCollision()(replayer.replay(standing_for(1.0), 30.0), ROBOT) == 0.0
 
 
 def test_foot_sliding_of_feet_dragged_at_half_a_metre_a_second_1_cm_up(replayer):
-    dragged = standing(2.0)
+    dragged = standing_for(2.0)
     dragged[:, 2] += 0.01
     dragged[:, 0] = 0.5 * np.arange(dragged.shape[0]) / 30.0
     assert FootSliding()(replayer.replay(dragged, 30.0), ROBOT) == pytest.approx(50.0, rel=1e-6)
-    assert FootSliding()(replayer.replay(standing(2.0), 30.0), ROBOT) == 0.0
+    assert FootSliding()(replayer.replay(standing_for(2.0), 30.0), ROBOT) == 0.0
     lifted = dragged.copy()
     lifted[:, 2] += 0.1  # the same drag 11 cm up: nothing is planted, so nothing slides
     assert FootSliding()(replayer.replay(lifted, 30.0), ROBOT) == 0.0

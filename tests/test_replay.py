@@ -5,10 +5,8 @@ import pytest
 
 from limmt.formats.unitree_csv import UnitreeCsv
 from limmt.replay import Replayer, finite_differences
-from limmt.robot import load_robot
 
-ROBOT = load_robot()
-STAND_HEIGHT = 0.79186  # pelvis height at which the zero pose stands on its soles
+from .poses import ROBOT, cross_forearms, joint_column, standing
 
 
 @pytest.fixture(scope="module")
@@ -16,19 +14,8 @@ def replayer() -> Replayer:
     return Replayer()
 
 
-def standing(frames: int = 30) -> np.ndarray:
-    qpos = np.zeros((frames, ROBOT.nq))
-    qpos[:, 2] = STAND_HEIGHT
-    qpos[:, 3] = 1.0
-    return qpos
-
-
-def joint(name: str) -> int:
-    return 7 + ROBOT.joint_names.index(name)
-
-
 def test_standing_still_touches_only_the_floor(replayer):
-    result = replayer.replay(standing(), 30)
+    result = replayer.replay(standing(30), 30)
     np.testing.assert_allclose(result.sole_height, 0.0, atol=1e-3)
     assert result.floor_penetration.max() < 1e-4 and result.self_contacts.shape == (0, 4)
     assert result.foot_names == ("left", "right") and result.body_pos.shape == (30, 30, 3)
@@ -36,8 +23,8 @@ def test_standing_still_touches_only_the_floor(replayer):
 
 
 def test_a_clip_lifted_by_30_cm_has_soles_30_cm_higher(replayer):
-    base = replayer.replay(standing(), 30)
-    lifted_qpos = standing()
+    base = replayer.replay(standing(30), 30)
+    lifted_qpos = standing(30)
     lifted_qpos[:, 2] += 0.3
     lifted = replayer.replay(lifted_qpos, 30)
     np.testing.assert_allclose(lifted.sole_height - base.sole_height, 0.3, atol=1e-9)
@@ -46,7 +33,7 @@ def test_a_clip_lifted_by_30_cm_has_soles_30_cm_higher(replayer):
 
 
 def test_a_pose_sunk_5_cm_penetrates_5_cm(replayer):
-    sunk = standing()
+    sunk = standing(30)
     sunk[:, 2] -= 0.05
     result = replayer.replay(sunk, 30)
     np.testing.assert_allclose(result.floor_penetration, 0.05, atol=1e-3)
@@ -54,19 +41,14 @@ def test_a_pose_sunk_5_cm_penetrates_5_cm(replayer):
 
 
 def test_crossed_forearms_are_a_self_contact_and_open_arms_are_not(replayer):
-    crossed = standing(5)
-    for side, sign in (("left", 1), ("right", -1)):
-        crossed[:, joint(f"{side}_shoulder_pitch_joint")] = -0.77
-        crossed[:, joint(f"{side}_shoulder_roll_joint")] = -0.196 * sign
-        crossed[:, joint(f"{side}_shoulder_yaw_joint")] = -0.185 * sign
-        crossed[:, joint(f"{side}_elbow_joint")] = 1.766
+    crossed = cross_forearms(standing(5))
     result = replayer.replay(crossed, 30)
     assert np.all(result.self_penetration > 0.01)
     bodies = {frozenset((result.body_names[int(a)], result.body_names[int(b)])) for _, a, b, _ in result.self_contacts}
     assert frozenset(("left_wrist_yaw_link", "right_wrist_yaw_link")) in bodies
     opened = crossed.copy()
     for side, sign in (("left", 1), ("right", -1)):
-        opened[:, joint(f"{side}_shoulder_roll_joint")] = 0.5 * sign
+        opened[:, joint_column(f"{side}_shoulder_roll_joint")] = 0.5 * sign
     assert replayer.replay(opened, 30).self_contacts.shape[0] == 0
 
 
