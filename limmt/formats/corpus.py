@@ -558,16 +558,21 @@ def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: A
         )
 
 
+def _is_name(part: str) -> bool:
+    """A path part of a derived array: letters, digits and _-.= only."""
+    return bool(part) and all(ch.isalnum() or ch in "_-.=" for ch in part)
+
+
 def _check_column_path(path: str) -> None:
     parts = path.split("/")
-    if len(parts) < 2 or any(not p or not all(ch.isalnum() or ch in "_-.=" for ch in p) for p in parts):
+    if len(parts) < 2 or not all(map(_is_name, parts)):
         raise LimmtError(f"column path {path!r} must be group/name (letters, digits, _-.=), e.g. scores/physics/s_phy")
     if parts[0] in ("frames", "clips", "selections"):
         raise LimmtError(f"column path {path!r}: frames/, clips/ and selections/ belong to the corpus itself")
 
 
 def _check_selection_name(name: str) -> None:
-    if not name or not all(ch.isalnum() or ch in "_-.=" for ch in name):
+    if not _is_name(name):
         raise LimmtError(f"selection name {name!r} must be letters, digits and _-.= only")
 
 
