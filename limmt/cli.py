@@ -257,6 +257,90 @@ def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, heigh
     err.print(f"Wrote {count} frames of clip {index} ({motion.name}) to {out_file}", highlight=False)
 
 
+# ------------------------------------------------------------------------------------------------------ score
+
+
+def executor_options(f: Any) -> Any:
+    """``--workers``, ``--executor`` and ``--address``: where per-clip work runs."""
+    from limmt.executor import EXECUTORS
+
+    f = click.option("--address", help="The Dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask).")(f)
+    f = click.option("--executor", "executor_kind", type=click.Choice(EXECUTORS), default="local", show_default=True,
+                     help="local: a process pool here; dask: a Dask cluster; inline: this process.")(f)
+    return click.option("--workers", type=click.IntRange(min=1),
+                        help="Worker processes of the local pool (default: one per core).")(f)
+
+
+@cli.command("score")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--config", "config_file", type=click.Path(path_type=Path),
+              help="A YAML file with a 'score:' block (a spec will do); default: physics with the paper's settings.")
+@executor_options
+@click.option("--resume", is_flag=True, help="Continue the run an interruption stopped.")
+@click.option("--force", is_flag=True, help="Score every clip again, even those scored with the same settings.")
+@json_option
+def score(store: Path, config_file: Path | None, workers: int | None, executor_kind: str, address: str | None,
+          resume: bool, force: bool, json_: bool) -> None:
+    """Score every clip of a corpus (Stage I) and write the scorer's columns, e.g. scores/physics/s_phy and keep.
+
+    Prints kept and dropped counts, the distribution of each penalty term and the worst clips with their reasons.
+    Clips scored before with the same settings are not scored again."""
+    from limmt.executor import make_executor
+    from limmt.formats.corpus import Corpus
+    from limmt.scorer import make_scorer
+    from limmt.scoring import checkpoint_path, score_corpus
+    from limmt.spec import load_stage
+
+    corpus = Corpus.open(store, writable=True)
+    scorer = make_scorer(load_stage(config_file, "score") if config_file else None, corpus.robot)
+    if not resume and checkpoint_path(store, scorer.name).exists():
+        err.print(f"Discarding the checkpoint of an interrupted run ({checkpoint_path(store, scorer.name)}); "
+                  f"--resume continues it instead", highlight=False)
+    with make_executor(executor_kind, workers=workers, address=address) as executor, Progress(
+            TextColumn(f"[bold]Scoring ({scorer.name})"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("clips"), TimeElapsedColumn(), console=err, transient=True) as progress:
+        task = progress.add_task("", total=None)
+
+        def advance(clips: int, frames: int, total_clips: int, total_frames: int) -> None:
+            progress.update(task, completed=clips, total=total_clips)
+
+        run = score_corpus(corpus, scorer, executor, resume=resume, force=force, on_progress=advance)
+    values = {path: corpus.read_column(path) for path in scorer.columns()}
+    summary = {"run": {"scorer": run.scorer, "clips": run.clips, "scored": run.scored, "reused": run.reused,
+                       "failed": run.failed, "frames": run.frames, "seconds": round(run.seconds, 2),
+                       "workers": executor.workers},
+               **scorer.summary(values, corpus.clip_column("name"))}
+    if json_:
+        print_json(summary)
+        return
+    rate = f", {run.frames / run.seconds:,.0f} frames/s" if run.frames and run.seconds else ""
+    err.print(f"Scored {run.scored} clips ({run.frames:,} frames) in {run.seconds:.1f} s on {executor.workers} "
+              f"worker(s){rate}; {run.reused} reused", highlight=False)
+    _print_score_summary(summary)
+
+
+def _print_score_summary(summary: dict[str, Any]) -> None:
+    counts = Table(show_header=False, box=None, title="clips", title_justify="left")
+    for label, number in summary["counts"].items():
+        counts.add_row(label, f"{number:,}")
+    out.print(counts)
+    if summary["terms"]:
+        terms = Table(title="penalty terms", title_justify="left")
+        for header in summary["terms"][0]:
+            terms.add_column(header, justify="left" if header in ("term", "unit") else "right",
+                             no_wrap=header == "term")
+        for row in summary["terms"]:
+            terms.add_row(*(f"{v:.3g}" if isinstance(v, float) else str(v) for v in row.values()))
+        out.print(terms)
+    if summary["worst"]:
+        worst = Table(title="worst clips", title_justify="left")
+        for header in summary["worst"][0]:
+            worst.add_column(header, overflow="fold")
+        for row in summary["worst"]:
+            worst.add_row(*(f"{v:.1f}" if isinstance(v, float) else str(v) for v in row.values()))
+        out.print(worst)
+
+
 # ------------------------------------------------------------------------------------------------------ robot
 
 

@@ -28,35 +28,47 @@ class Replay:
         fps: frames per second of the clip.
         body_names: the robot's bodies in MuJoCo order (the world excluded).
         body_pos: (T, B, 3) world position of each body origin.
-        sole_height: (T, F) height above the floor of each foot's lowest sole point (F feet, order of ``foot_names``);
-            negative when below the floor.
         foot_names: the feet, e.g. ``("left", "right")``.
         foot_pos: (T, F, 3) world position of each foot body.
+        sole_pos: (T, F, S, 3) world position of the centre of each foot's S sole spheres (a sphere's bottom, the
+            point a foot stands on, is its radius lower).
+        sole_radius: (F, S) radius of each sole sphere (F feet, order of ``foot_names``).
         floor_penetration: (T,) depth below the floor of the deepest robot point, 0 when nothing penetrates.
         self_penetration: (T,) summed depth of the self contacts of each frame, 0 when none.
         self_contacts: (K, 4) one row per self contact: frame, body index 1, body index 2 (into ``body_names``),
             penetration depth.
+        joint_pos: (T, n) joint positions, rad, in the robot's joint order.
         joint_vel: (T, n) joint velocities, rad/s (central differences; one-sided at the ends).
         joint_acc: (T, n) joint accelerations, rad/s².
-        joint_jerk: (T, n) joint jerks, rad/s³.
     """
 
     fps: float
     body_names: tuple[str, ...]
     body_pos: np.ndarray
     foot_names: tuple[str, ...]
-    sole_height: np.ndarray
     foot_pos: np.ndarray
+    sole_pos: np.ndarray
+    sole_radius: np.ndarray
     floor_penetration: np.ndarray
     self_penetration: np.ndarray
     self_contacts: np.ndarray
+    joint_pos: np.ndarray
     joint_vel: np.ndarray
     joint_acc: np.ndarray
-    joint_jerk: np.ndarray
 
     @property
     def length(self) -> int:
         return int(self.body_pos.shape[0])
+
+    @property
+    def sole_bottom(self) -> np.ndarray:
+        """(T, F, S) height above the floor of the bottom of each sole sphere."""
+        return self.sole_pos[..., 2] - self.sole_radius
+
+    @property
+    def sole_height(self) -> np.ndarray:
+        """(T, F) height above the floor of each foot's lowest sole point; negative when below the floor."""
+        return self.sole_bottom.min(axis=2)
 
     @property
     def lowest_sole(self) -> np.ndarray:
@@ -64,17 +76,15 @@ class Replay:
         return self.sole_height.min(axis=1)
 
 
-def finite_differences(values: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """First, second and third time derivatives of a (T, n) track sampled at ``fps`` (np.gradient: central
-    differences inside, one-sided at the ends; zeros for a single frame)."""
+def finite_differences(values: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """First and second time derivatives of a (T, n) track sampled at ``fps`` (np.gradient: central differences
+    inside, one-sided at the ends; zeros for a single frame)."""
     if values.shape[0] < 2:
         zeros = np.zeros_like(values, dtype=np.float64)
-        return zeros, zeros, zeros
+        return zeros, zeros
     dt = 1.0 / fps
     first = np.gradient(values.astype(np.float64), dt, axis=0)
-    second = np.gradient(first, dt, axis=0)
-    third = np.gradient(second, dt, axis=0)
-    return first, second, third
+    return first, np.gradient(first, dt, axis=0)
 
 
 class Replayer:
@@ -102,30 +112,31 @@ class Replayer:
             raise ValueError(f"qpos must be (T, {model.nq}), got {qpos.shape}")
         frames = qpos.shape[0]
         xpos = np.empty((frames, model.nbody, 3))
-        geom_z = np.empty((frames, model.ngeom))
+        geom_xpos = np.empty((frames, model.ngeom, 3))
         touched: list[tuple[int, np.ndarray, np.ndarray]] = []
         kinematics, collision = mujoco.mj_kinematics, mujoco.mj_collision
         # Views into MjData's buffers, bound once: the loop then holds only MuJoCo calls and plain copies, and
         # contacts are sorted out with numpy after it.
-        data_qpos, data_xpos, data_geom_z = data.qpos, data.xpos, data.geom_xpos[:, 2]
+        data_qpos, data_xpos, data_geom_xpos = data.qpos, data.xpos, data.geom_xpos
         for t in range(frames):
             data_qpos[:] = qpos[t]
             kinematics(model, data)
             collision(model, data)
             xpos[t] = data_xpos
-            geom_z[t] = data_geom_z
+            geom_xpos[t] = data_geom_xpos
             if data.ncon:
                 contact = data.contact
                 touched.append((t, contact.geom.copy(), contact.dist.copy()))
         floor_penetration, self_penetration, self_contacts = self._sort_contacts(touched, frames)
         body_pos = xpos[:, 1:]
-        sole_height = (geom_z[:, self._sole_geoms] - self._sole_radius).min(axis=2)
-        vel, acc, jerk = finite_differences(qpos[:, 7:], fps)
+        joints = qpos[:, 7:]
+        vel, acc = finite_differences(joints, fps)
         return Replay(
             fps=float(fps), body_names=self.body_names, body_pos=body_pos, foot_names=self.foot_names,
-            sole_height=sole_height, foot_pos=body_pos[:, self._foot_bodies - 1],
+            foot_pos=body_pos[:, self._foot_bodies - 1], sole_pos=geom_xpos[:, self._sole_geoms],
+            sole_radius=self._sole_radius,
             floor_penetration=floor_penetration, self_penetration=self_penetration, self_contacts=self_contacts,
-            joint_vel=vel, joint_acc=acc, joint_jerk=jerk,
+            joint_pos=joints, joint_vel=vel, joint_acc=acc,
         )
 
     def _sort_contacts(self, touched: list[tuple[int, np.ndarray, np.ndarray]],

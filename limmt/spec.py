@@ -155,13 +155,18 @@ def _config_model(component: Component) -> type[BaseModel]:
                         type=(Literal[component.name], ...))
 
 
+def _stage_types(registry: Registry) -> dict[str, Any]:
+    """Per stage key, the type that validates its mapping (picked by ``type:`` among the registered components)."""
+    return {key: _tagged(KIND_SINGULAR[kind], kind, {c.name: _config_model(c) for c in registry.components(kind)})
+            for key, kind in STAGE_KINDS.items()}
+
+
 def spec_model(registry: Registry | None = None) -> type[Spec]:
     """The ``Spec`` subclass that validates stages against ``registry`` (default: the process-wide one)."""
     if registry is None:
         registry = get_registry()
     formats = registry.names("formats")
-    stages = {key: _tagged(KIND_SINGULAR[kind], kind, {c.name: _config_model(c) for c in registry.components(kind)})
-              for key, kind in STAGE_KINDS.items()}
+    stages = _stage_types(registry)
     sampler = stages["select"]
     files = create_model("FilesSource", __base__=FilesSource,
                          format=(_choice("format", "formats", formats, ("auto",)), "auto"))
@@ -182,6 +187,15 @@ def spec_json_schema(registry: Registry | None = None) -> dict[str, Any]:
     return spec_model(registry).model_json_schema()
 
 
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise LimmtError(f"spec file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise LimmtError(f"cannot read spec file {path}: {error}") from None
+
+
 def load_spec(path: str | Path, registry: Registry | None = None) -> Spec:
     """Read and validate the spec file ``path``.
 
@@ -190,13 +204,30 @@ def load_spec(path: str | Path, registry: Registry | None = None) -> Spec:
         SpecError: every problem in the file, each with its line and column.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise LimmtError(f"spec file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise LimmtError(f"cannot read spec file {path}: {error}") from None
-    return parse_spec(text, path, registry)
+    return parse_spec(_read(path), path, registry)
+
+
+def load_stage(path: str | Path, stage: str, registry: Registry | None = None) -> BaseModel:
+    """The validated ``stage`` block (a key of ``STAGE_KINDS``, e.g. ``score``) of a YAML file: a whole spec, or a
+    file that holds just that block. Other keys of the file are not checked.
+
+    Raises:
+        LimmtError: the file cannot be read.
+        SpecError: every problem in the block, each with its line and column.
+    """
+    path = Path(path)
+    doc = yamlpos.parse(_read(path))
+    problems = list(doc.problems)
+    if not problems and not (isinstance(doc.data, dict) and stage in doc.data):
+        problems.append((1, 1, f"expected a mapping with a '{stage}' key, e.g. '{stage}: {{type: ...}}'"))
+    if not problems:
+        stage_type = _stage_types(registry or get_registry())[stage]
+        model = create_model(f"{stage}-file", __base__=_Strict, **{stage: (stage_type, ...)})
+        try:
+            return getattr(model.model_validate({stage: doc.data[stage]}), stage)
+        except ValidationError as error:
+            problems += [_locate(model, doc, e) for e in error.errors()]
+    raise SpecError(path, sorted(set(problems)))
 
 
 def parse_spec(text: str, path: str | Path = "<spec>", registry: Registry | None = None) -> Spec:
@@ -222,7 +253,7 @@ def parse_spec(text: str, path: str | Path = "<spec>", registry: Registry | None
     raise SpecError(path, sorted(set(problems)))
 
 
-def _locate(model: type[Spec], doc: yamlpos.Document, error: Any) -> yamlpos.Problem:
+def _locate(model: type[BaseModel], doc: yamlpos.Document, error: Any) -> yamlpos.Problem:
     """The position and message of one pydantic error."""
     loc = tuple(error["loc"]) + (("type",) if error["type"] == _OWN_AT_TYPE else ())
     path: yamlpos.Loc = ()

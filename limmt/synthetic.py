@@ -9,16 +9,21 @@ Behaviours: ``stand`` (arm and waist motion), ``squat``, ``step`` (stepping in p
 while the root yaws, the stance foot turned back by its hip yaw), ``jump`` (crouch, push, 0.25-0.4 s of flight,
 landing; 1-3 jumps), ``dance`` (bounce, sway and arm motion at mixed frequencies).
 
-A share of the clips carries exactly one artifact, labelled with its size. ``labels/artifact_magnitude`` units:
+A share of the clips carries exactly one artifact, labelled with its size. The artifacts are sized as a curation
+filter should catch them with its default settings: each lies past the boundary of its physics term (paper §4.5),
+and since the terms are means or medians over a clip, each lasts for a stretch of at least 70 % of it.
+``labels/artifact_magnitude`` units:
 
     ``none``            0
-    ``floating``        m: how far the root is lifted (the whole clip, or a stretch of at least 1 s)
-    ``penetration``     m: how far the root is lowered into the floor (a stretch of at least 0.5 s)
-    ``foot_sliding``    m/s: horizontal root drift speed while the feet are down (a stretch of at least 1 s)
+    ``floating``        m: how far the root is lifted (the whole clip, or a stretch of it)
+    ``penetration``     m: how far the root is lowered into the floor
+    ``foot_sliding``    m/s: horizontal root drift while the feet are down, 0.7-1.5 m/s (a treadmill clip whose
+                        root stands still slides its feet at walking speed)
     ``velocity_spike``  rad/s: by how much the spiked joint's speed (central differences) exceeds its limit
-    ``jitter``          rad: standard deviation of white noise on the waist and arm joints (legs untouched, so the
-                        feet stay put)
-    ``self_collision``  m: the largest summed self-penetration depth of a frame while the arms cross the torso
+    ``jitter``          rad: standard deviation of white noise on the waist and arm joints, 0.15-0.3 rad (legs
+                        untouched, so the feet stay put; the hands may brush the thighs)
+    ``self_collision``  m: the largest summed self-penetration depth of a frame while the arms are buried in the
+                        torso and each other
     ``too_short``       s: the clip's duration, under 0.5 s
 
 Clip ``i`` of seed ``s`` depends only on ``(s, i)``: its motion comes from ``numpy.random.default_rng([s, i, 0])`` and
@@ -41,7 +46,7 @@ from limmt.formats.producer import Producer
 from limmt.replay import Replay, Replayer, finite_differences
 from limmt.robot import ROOT_DIM, RobotSpec, load_robot
 
-VERSION = "1"
+VERSION = "2"
 """Bump when the same seed would give other clips."""
 
 BEHAVIOURS = ("stand", "squat", "step", "walk", "turn", "jump", "dance")
@@ -59,14 +64,23 @@ MAX_DRAWS = 20
 """Draws of a behaviour's parameters, or of jitter noise, before giving up on one without self contact."""
 RAMP_S = 0.2
 """s: the cosine ramps into and out of an artifact stretch, so only the stretch itself carries the artifact's size."""
+ARTIFACT_SHARE = 0.7
+"""The least share of a clip an artifact's stretch covers."""
+BURIED_DEPTH = 0.6
+"""m: the least summed self-penetration of the self_collision artifact's pose."""
 
 # Neutral stance: knees slightly bent with the feet flat; arms out by enough that the hands clear the thighs.
 _NEUTRAL = {"hip_pitch": -0.15, "knee": 0.3, "ankle_pitch": -0.15, "shoulder_roll": 0.25, "elbow": 0.8}
 _SIDES = ("left", "right")
 _OUTWARD = {"left": 1.0, "right": -1.0}
 """Sign of a roll joint angle that moves the limb away from the body's midline."""
-_UPPER_BODY = slice(12, 29)
-"""Waist and arm joints in the G1 order."""
+_JITTER_JOINTS = ("waist_yaw", "waist_roll", "waist_pitch", "left_shoulder_pitch", "left_elbow", "left_wrist_roll",
+                  "left_wrist_pitch", "left_wrist_yaw", "right_shoulder_pitch", "right_elbow", "right_wrist_roll",
+                  "right_wrist_pitch", "right_wrist_yaw")
+"""Joints the jitter artifact shakes: the waist and arms but the shoulder roll and yaw, which would swing the arms
+into the legs."""
+JITTER_BRUSH = 0.01
+"""m: the most mean summed self-penetration a jittered clip may have (hands brushing the thighs now and then)."""
 _SPIKE_JOINTS = {"waist_yaw": 0.0, "left_hip_yaw": 1.0, "right_hip_yaw": -1.0, "left_knee": 1.0, "right_knee": 1.0}
 """Joints a velocity spike may hit, with the direction it may jump them (0: either): ranges wide enough for a
 one-frame jump past the speed limit, in directions that lift the foot or turn it outward, never into the floor or the
@@ -359,9 +373,9 @@ def _window(frames: int, start: int, stop: int, ramp: int) -> np.ndarray:
     return np.where(outside >= ramp, 0.0, (1 + np.cos(np.pi * outside / max(ramp, 1))) / 2)
 
 
-def _stretch(rng: np.random.Generator, frames: int, fps: float, min_s: float) -> tuple[int, int]:
-    """Random frames ``[start, stop)`` lasting from ``min_s`` s to the whole clip."""
-    length = int(rng.integers(min(frames, math.ceil(min_s * fps)), frames + 1))
+def _stretch(rng: np.random.Generator, frames: int) -> tuple[int, int]:
+    """Random frames ``[start, stop)`` covering from ``ARTIFACT_SHARE`` of the clip to all of it."""
+    length = int(rng.integers(math.ceil(ARTIFACT_SHARE * frames), frames + 1))
     start = int(rng.integers(0, frames - length + 1))
     return start, start + length
 
@@ -443,16 +457,16 @@ class Synthesizer:
         frames, fps, ramp = qpos.shape[0], self.fps, int(RAMP_S * self.fps)
         if artifact == "floating":
             whole = rng.random() < 0.5
-            start, stop = (0, frames) if whole else _stretch(rng, frames, fps, 1.0)
+            start, stop = (0, frames) if whole else _stretch(rng, frames)
             magnitude = rng.uniform(0.1, 0.5)
             qpos[:, 2] += magnitude * _window(frames, start, stop, ramp)
         elif artifact == "penetration":
-            start, stop = _stretch(rng, frames, fps, 0.5)
-            magnitude = rng.uniform(0.02, 0.10)
+            start, stop = _stretch(rng, frames)
+            magnitude = rng.uniform(0.08, 0.15)
             qpos[:, 2] -= magnitude * _window(frames, start, stop, ramp)
         elif artifact == "foot_sliding":
-            start, stop = _stretch(rng, frames, fps, 1.0)
-            magnitude = rng.uniform(0.1, 0.5)
+            start, stop = _stretch(rng, frames)
+            magnitude = rng.uniform(0.7, 1.5)
             heading = rng.uniform(-np.pi, np.pi)
             speed = magnitude * _window(frames, start, stop, ramp) * (lowest_sole < DOWN_HEIGHT)
             drift = np.cumsum(speed / fps)[:, None] * np.array([np.cos(heading), np.sin(heading)])
@@ -460,8 +474,8 @@ class Synthesizer:
         elif artifact == "velocity_spike":
             qpos, magnitude, (start, stop) = self._velocity_spike(rng, qpos)
         elif artifact == "jitter":
-            start, stop = _stretch(rng, frames, fps, 1.0)
-            magnitude = rng.uniform(0.01, 0.05)
+            start, stop = _stretch(rng, frames)
+            magnitude = rng.uniform(0.15, 0.3)
             qpos = self._jitter(rng, qpos, start, stop, magnitude)
         elif artifact == "self_collision":
             qpos, magnitude, (start, stop) = self._self_collision(rng, qpos)
@@ -496,37 +510,44 @@ class Synthesizer:
         return qpos, float(speed.max() - self.speed_limits[joint]), (start - 1, start + length + 1)
 
     def _jitter(self, rng: np.random.Generator, qpos: np.ndarray, start: int, stop: int, std: float) -> np.ndarray:
-        """White noise of ``std`` rad on the waist and arm joints over frames ``[start, stop)``; redrawn where it would
-        bring a hand into a hip, so the clip carries no second artifact."""
-        columns = slice(ROOT_DIM + _UPPER_BODY.start, ROOT_DIM + _UPPER_BODY.stop)
-        limits = self.limits[_UPPER_BODY]
+        """White noise of ``std`` rad on the ``_JITTER_JOINTS`` over frames ``[start, stop)``; redrawn while the
+        hands brush the body by more than ``JITTER_BRUSH`` on average, so the clip carries no second artifact."""
+        joints = [self.robot.joint_names.index(f"{name}_joint") for name in _JITTER_JOINTS]
+        columns = [ROOT_DIM + joint for joint in joints]
+        limits = self.limits[joints]
         clean = qpos[start:stop, columns]
         for _ in range(MAX_DRAWS):
             noisy = qpos.copy()
             noisy[start:stop, columns] = np.clip(clean + rng.normal(0.0, std, clean.shape),
                                                  limits[:, 0] + JOINT_MARGIN, limits[:, 1] - JOINT_MARGIN)
-            if not self.replayer.replay(noisy, self.fps).self_contacts.size:
+            if self.replayer.replay(noisy, self.fps).self_penetration.mean() <= JITTER_BRUSH:
                 return noisy
         raise RuntimeError(f"{MAX_DRAWS} draws of jitter all brought the limbs into contact")
 
     def _self_collision(self, rng: np.random.Generator, qpos: np.ndarray) -> tuple[np.ndarray, float, tuple[int, int]]:
-        """Blend the arms, over a stretch of at least 0.5 s, into a pose that swings them inward across the chest
-        with straight elbows, through the torso and each other; the magnitude is the deepest summed self-penetration
-        of a frame, from a replay."""
+        """Blend the arms, over a stretch of the clip, into a pose that buries them in the torso and each other
+        (shoulders pitched forward and rolled and turned inward, elbows overstretched): at least ``BURIED_DEPTH`` of
+        summed penetration in every frame of the stretch. The magnitude is the deepest summed self-penetration of a
+        frame, from a replay."""
         frames = qpos.shape[0]
-        start, stop = _stretch(rng, frames, self.fps, 0.5)
+        start, stop = _stretch(rng, frames)
         weight = _window(frames, start, stop, int(RAMP_S * self.fps))[:, None]
-        pose = _Pose(self.robot, 1)
-        inward = rng.uniform(0.7, 1.2)
-        for side in _SIDES:
-            pose[f"{side}_shoulder_pitch"] = -rng.uniform(0.4, 0.8)
-            pose[f"{side}_shoulder_roll"] = -_OUTWARD[side] * inward
-            pose[f"{side}_shoulder_yaw"] = 0.0
-            pose[f"{side}_elbow"] = rng.uniform(0.0, 0.4)
         arms = slice(ROOT_DIM + 15, ROOT_DIM + 29)
-        qpos[:, arms] = (1 - weight) * qpos[:, arms] + weight * pose.q[:, 15:29]
-        depth = self.replayer.replay(qpos, self.fps).self_penetration
-        return qpos, float(depth[start:stop].max()), (start, stop)
+        for _ in range(MAX_DRAWS):
+            pose = _Pose(self.robot, 1)
+            pitch, inward, turn, elbow = (rng.uniform(0.8, 1.4), rng.uniform(0.8, 1.4), rng.uniform(0.5, 1.0),
+                                          rng.uniform(0.5, 0.9))
+            for side in _SIDES:
+                pose[f"{side}_shoulder_pitch"] = -pitch
+                pose[f"{side}_shoulder_roll"] = -_OUTWARD[side] * inward
+                pose[f"{side}_shoulder_yaw"] = -_OUTWARD[side] * turn
+                pose[f"{side}_elbow"] = -elbow
+            buried = qpos.copy()
+            buried[:, arms] = (1 - weight) * qpos[:, arms] + weight * pose.q[:, 15:29]
+            depth = self.replayer.replay(buried, self.fps).self_penetration
+            if depth[start:stop].min() >= BURIED_DEPTH:
+                return buried, float(depth[start:stop].max()), (start, stop)
+        raise RuntimeError(f"{MAX_DRAWS} draws of the buried-arms pose all stayed under {BURIED_DEPTH} m")
 
     # ----------------------------------------------------------------------------------------------- clips
 

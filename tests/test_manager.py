@@ -52,10 +52,10 @@ def test_strict_mode_raises(site, monkeypatch):
 
 def test_load_plugins_allow_list(site, monkeypatch, capsys):
     monkeypatch.setenv("LIMMT_LOAD_PLUGINS", "limmt-toy")
-    assert build_plugin_manager().registry.names("scorers") == ["toy"]
+    assert build_plugin_manager().registry.names("scorers") == ["physics", "toy"]
     assert capsys.readouterr().err == ""
     monkeypatch.setenv("LIMMT_LOAD_PLUGINS", "")
-    assert build_plugin_manager().registry.names("scorers") == []
+    assert build_plugin_manager().registry.names("scorers") == ["physics"]  # the built-ins only
 
 
 def test_a_name_taken_by_a_builtin_stays_with_it(capsys):
@@ -75,7 +75,7 @@ def test_a_name_taken_by_a_builtin_stays_with_it(capsys):
 
 def test_the_testing_fixture_swaps_in_a_clean_manager(limmt_plugin_manager):
     assert get_plugin_manager() is limmt_plugin_manager
-    assert get_registry().names("scorers") == []
+    assert get_registry().names("scorers") == ["physics"]
 
     class Scorer:
         name = "mine"
@@ -86,4 +86,4 @@ def test_the_testing_fixture_swaps_in_a_clean_manager(limmt_plugin_manager):
             register(Scorer)
 
     limmt_plugin_manager.register(Plugin())
-    assert get_registry().names("scorers") == ["mine"]  # the cached registry was rebuilt
+    assert get_registry().names("scorers") == ["physics", "mine"]  # the cached registry was rebuilt

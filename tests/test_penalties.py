@@ -10,9 +10,11 @@ from limmt.plugins.builtin.penalties import (
     Floating,
     FloatingConfig,
     FootSliding,
+    Jerk,
     Penetration,
     SelfCollision,
     VelocityViolation,
+    resample,
 )
 from limmt.plugins.manager import build_plugin_manager
 from limmt.replay import Replayer
@@ -32,7 +34,8 @@ def standing_for(seconds: float, fps: float = 30.0) -> np.ndarray:
 
 def test_builtin_terms_are_registered_plugins():
     registry = build_plugin_manager(load_entrypoints=False).registry
-    assert set(registry.names("penalties")) >= {"floating", "penetration", "velocity", "foot_sliding", "self_collision"}
+    assert set(registry.names("penalties")) >= {"floating", "penetration", "velocity", "foot_sliding", "self_collision",
+                                                "jerk"}
     assert registry.get("penalties", "penetration").package == "limmt"
 
 
@@ -94,19 +97,70 @@ def test_foot_sliding_of_feet_dragged_at_half_a_metre_a_second_1_cm_up(replayer)
     dragged = standing_for(2.0)
     dragged[:, 2] += 0.01
     dragged[:, 0] = 0.5 * np.arange(dragged.shape[0]) / 30.0
-    assert FootSliding()(replayer.replay(dragged, 30.0), ROBOT) == pytest.approx(50.0, rel=1e-6)
+    assert FootSliding()(replayer.replay(dragged, 30.0), ROBOT) == pytest.approx(5.0, rel=1e-6)  # dm/s
     assert FootSliding()(replayer.replay(standing_for(2.0), 30.0), ROBOT) == 0.0
     lifted = dragged.copy()
     lifted[:, 2] += 0.1  # the same drag 11 cm up: nothing is planted, so nothing slides
     assert FootSliding()(replayer.replay(lifted, 30.0), ROBOT) == 0.0
 
 
+def test_a_foot_turning_on_the_spot_does_not_slip(replayer):
+    turning = standing_for(2.0)
+    yaw = np.linspace(0.0, 1.0, turning.shape[0])  # 0.5 rad/s about the vertical through the pelvis
+    turning[:, 3], turning[:, 6] = np.cos(yaw / 2), np.sin(yaw / 2)
+    replay = replayer.replay(turning, 30.0)
+    sole_speed = np.linalg.norm(np.gradient(replay.sole_pos[..., :2], 1 / 30.0, axis=0), axis=-1)
+    assert sole_speed.min() > 0.02  # every sole point moves: the whole robot turns about the pelvis
+    assert FootSliding()(replay, ROBOT) == pytest.approx(sole_speed.min(axis=2).mean() * 10, rel=0.05)
+    assert FootSliding()(replay, ROBOT) < 0.6  # its slowest point is what counts, well under the 5.9 dm/s boundary
+
+
 def test_foot_sliding_tells_planted_real_feet_from_injected_drift(shared_data, replayer):
     from limmt.formats.unitree_csv import UnitreeCsv
 
     term = FootSliding()
-    (walk,) = UnitreeCsv().read(shared_data / "lafan1_g1_csv" / "walk1_subject1.csv", ROBOT)
-    real = term(replayer.replay(walk.qpos, walk.fps), ROBOT)
+    boundary = 10.0 / term.weight  # where a toxic term alone drops a clip
+    for path in sorted((shared_data / "lafan1_g1_csv").glob("*.csv")):
+        (clip,) = UnitreeCsv().read(path, ROBOT)
+        assert term(replayer.replay(clip.qpos, clip.fps), ROBOT) < boundary / 5, path.name
     drifting = Synthesizer().clip(1, 3000, artifact="foot_sliding")
-    injected = term(replayer.replay(drifting.clip.qpos, drifting.clip.fps), ROBOT)
-    assert real < 10.0 and injected > 2 * real
+    assert term(replayer.replay(drifting.clip.qpos, drifting.clip.fps), ROBOT) > boundary
+
+
+def cubic(frames: int, fps: float, c: float) -> np.ndarray:
+    """The standing pose with every joint but the first on q = c·t³ (t from -1 s), clipped nowhere: small c."""
+    qpos = standing(frames)
+    t = np.arange(frames) / fps - 1.0
+    qpos[:, 7:] = c * t[:, None] ** 3
+    return qpos
+
+
+def test_jerk_of_a_cubic_trajectory(replayer):
+    c = 0.05  # rad/s³ per unit: jerk 6c = 0.3 rad/s³ on every joint
+    for fps in (30.0, 120.0, 50.0):
+        replay = replayer.replay(cubic(int(2 * fps), fps, c), fps)
+        assert Jerk()(replay, ROBOT) * 100 == pytest.approx(6 * c, rel=1e-6), fps  # unit: 100 rad/s³
+    assert Jerk()(replayer.replay(standing_for(1.0), 30.0), ROBOT) == 0.0
+
+
+def test_jerk_of_noise_does_not_depend_on_the_recording_rate(replayer):
+    rng = np.random.default_rng(0)
+    at_30 = standing_for(4.0, 30.0)
+    at_30[:, 7:] += rng.normal(0.0, 0.01, at_30[:, 7:].shape)
+    between = resample(at_30[:, 7:], 30.0, 120.0)  # the same samples every 30th of a second, more in between
+    at_120 = standing(between.shape[0])
+    at_120[:, 7:] = between
+    jerk_30, jerk_120 = (Jerk()(replayer.replay(q, fps), ROBOT) for q, fps in ((at_30, 30.0), (at_120, 120.0)))
+    assert jerk_120 == pytest.approx(jerk_30, rel=1e-6)
+    # White noise of σ: the third difference has standard deviation √20·σ, mean magnitude √(2/π)·√20·σ.
+    assert jerk_30 * 100 == pytest.approx(np.sqrt(2 / np.pi) * np.sqrt(20) * 0.01 * 30.0**3, rel=0.05)
+
+
+def test_resample_is_exact_on_cubics():
+    t = np.arange(11) / 10.0  # 11 frames at 10 fps
+    track = np.stack([1 - 2 * t + t**3, 0.5 * t**2], axis=1)
+    out = resample(track, 10.0, 7.0)
+    t_out = np.arange(8) / 7.0
+    np.testing.assert_allclose(out, np.stack([1 - 2 * t_out + t_out**3, 0.5 * t_out**2], axis=1), atol=1e-12)
+    assert resample(track, 10.0, 10.0) is track
+    np.testing.assert_allclose(resample(track[:3], 10.0, 20.0)[1], (track[0] + track[1]) / 2)  # short: linear

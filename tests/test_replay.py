@@ -56,11 +56,10 @@ def test_finite_differences_of_a_sine():
     fps = 100.0
     t = np.arange(400)[:, None] / fps
     omega = 2 * np.pi * 1.5
-    vel, acc, jerk = finite_differences(np.sin(omega * t), fps)
+    vel, acc = finite_differences(np.sin(omega * t), fps)
     inner = slice(5, -5)
     np.testing.assert_allclose(vel[inner], omega * np.cos(omega * t[inner]), atol=0.01 * omega)
     np.testing.assert_allclose(acc[inner], -omega**2 * np.sin(omega * t[inner]), atol=0.02 * omega**2)
-    np.testing.assert_allclose(jerk[inner], -omega**3 * np.cos(omega * t[inner]), atol=0.05 * omega**3)
 
 
 def test_unitrees_lafan1_retargets_stand_on_the_floor(shared_data, replayer):

@@ -147,10 +147,10 @@ def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) ->
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
-    found = problems("corpus: {store: s}\nscore:\n  type: physics\nselect:\n  main: {type: fps}\n",
+    found = problems("corpus: {store: s}\nscore:\n  type: physic\nselect:\n  main: {type: fps}\n",
                      registry, tmp_path)
     assert found == [
-        (3, 9, "unknown scorer type 'physics'; choose one of: fake, plain"),
+        (3, 9, "unknown scorer type 'physic'; choose one of: fake, physics, plain"),
         (5, 16, "unknown sampler type 'fps'; choose one of: wfps"),
     ]
 
@@ -158,7 +158,7 @@ def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> N
 def test_missing_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
     found = problems("corpus: {store: s}\nscore:\n  threshold: 80\nexecutor: local\n", registry, tmp_path)
     assert found == [
-        (2, 1, "missing key 'type' naming the scorer; choose one of: fake, plain"),
+        (2, 1, "missing key 'type' naming the scorer; choose one of: fake, physics, plain"),
         (4, 11, "expected a mapping with a 'type' key naming the executor; choose one of: dask, local"),
     ]
 

@@ -15,7 +15,18 @@ from limmt.cli import cli
 from limmt.formats.corpus import Corpus
 from limmt.replay import Replay, Replayer
 from limmt.robot import ROOT_DIM
-from limmt.synthetic import ARTIFACTS, BEHAVIOURS, DOWN_HEIGHT, Synthesizer, SyntheticClip, has_artifact, synthesize
+from limmt.synthetic import (
+    ARTIFACT_SHARE,
+    ARTIFACTS,
+    BEHAVIOURS,
+    BURIED_DEPTH,
+    DOWN_HEIGHT,
+    JITTER_BRUSH,
+    Synthesizer,
+    SyntheticClip,
+    has_artifact,
+    synthesize,
+)
 
 CLIPS_PER_BEHAVIOUR = 4
 
@@ -117,8 +128,10 @@ def test_each_artifact_shows_in_the_replay_as_labelled(artifact: str, synthesize
         replay, clean = replayer.replay(item.clip.qpos, 30.0), replayer.replay(base.clip.qpos, 30.0)
         stretch, m, name = slice(*item.stretch), item.magnitude, item.clip.name
         assert item.artifact == artifact and m > 0, name
+        if artifact not in ("velocity_spike", "too_short"):  # the clip-wide artifacts cover most of the clip
+            assert item.stretch[1] - item.stretch[0] >= ARTIFACT_SHARE * item.clip.length, name
         if artifact == "floating":
-            assert 0.1 <= m <= 0.5 and item.stretch[1] - item.stretch[0] >= 30, name
+            assert 0.1 <= m <= 0.5, name
             assert replay.lowest_sole[stretch].min() == pytest.approx(m, abs=0.002), name
         elif artifact == "penetration":
             assert replay.floor_penetration[stretch].max() == pytest.approx(m, abs=0.002), name
@@ -131,16 +144,20 @@ def test_each_artifact_shows_in_the_replay_as_labelled(artifact: str, synthesize
             assert excess == pytest.approx(m, abs=1e-3) and excess > 0, name
             assert (np.abs(clean.joint_vel) < limits).all(), name
         elif artifact == "jitter":
-            upper = slice(12, 29)  # the noise is on the waist and arms
-            rms = np.sqrt((replay.joint_jerk[stretch, upper] ** 2).mean())
-            assert rms > 3 * np.sqrt((clean.joint_jerk[stretch, upper] ** 2).mean()), name
+            noise = (replay.joint_pos - clean.joint_pos)[stretch]
+            shaken = np.abs(noise).max(axis=0) > 0
+            assert shaken[12:].sum() == 13 and not shaken[:12].any(), name  # waist and arms; the legs stay put
+            # Clipping at the joint limits trims the noise a little, never adds to it.
+            assert 0.7 * m < noise[:, shaken].std() <= 1.02 * m, name
         elif artifact == "self_collision":
-            assert (replay.self_penetration[stretch] > 0).all(), name
+            assert (replay.self_penetration[stretch] >= BURIED_DEPTH).all(), name
             assert replay.self_penetration[stretch].max() == pytest.approx(m), name
         elif artifact == "too_short":
             assert item.clip.duration_s < 0.5 and item.clip.duration_s == pytest.approx(m), name
         if artifact not in ("penetration", "self_collision"):  # one artifact each: nothing else goes wrong
-            assert replay.floor_penetration.max() < 0.005 and replay.self_contacts.size == 0, name
+            assert replay.floor_penetration.max() < 0.005, name
+            brush = JITTER_BRUSH if artifact == "jitter" else 0.0  # shaken hands may brush the thighs
+            assert replay.self_penetration.mean() <= brush, name
 
 
 def test_artifact_share_is_met_for_any_prefix() -> None:

@@ -39,11 +39,11 @@ def test_fixtures_reach_a_plugin_authors_test_suite(pytester):
 
         def test_register(limmt_plugin_manager, limmt_tiny_corpus):
             limmt_plugin_manager.register(Plugin())
-            assert get_registry().names("scorers") == ["mine"]
+            assert get_registry().names("scorers") == ["physics", "mine"]
             assert limmt_tiny_corpus.n_clips == 5
 
         def test_next_test_starts_clean(limmt_plugin_manager):
-            assert get_registry().names("scorers") == []
+            assert get_registry().names("scorers") == ["physics"]
         """
     )
     result = pytester.runpytest_subprocess()

@@ -331,6 +331,12 @@ class Corpus:
         self._require_writable()
         return CorpusWriter(self, provenance)
 
+    def hold(self) -> WriterLock:
+        """The store's writer lock, for a run that writes several columns and must not see clips appended meanwhile:
+        ``with corpus.hold(): ...`` (re-entrant, so the writes inside take it again freely)."""
+        self._require_writable()
+        return self._lock
+
     def _require_writable(self) -> None:
         if self._root.read_only:
             raise CorpusError(f"{self.path} was opened read-only; open it with writable=True to change it")
