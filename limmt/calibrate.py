@@ -59,6 +59,9 @@ PERCENTILES = (50, 75, 90, 95, 99)
 VERSION = "1"
 """Version of the ``calibrate`` producer stamped on the selections written here."""
 
+NOISE_SHARE = 1e-6
+"""Term values under this share of the term's largest value count as zero."""
+
 # Columns of the physics scorer that are not penalty terms.
 _NOT_TERMS = {"s_phy", "valid", "keep", "reason"}
 
@@ -305,11 +308,14 @@ def _term_row(name: str, values: np.ndarray, percentile: float, role: str, facto
         nan = math.nan
         return TermCalibration(name, unit, role, 0, nan, {f"p{p}": nan for p in PERCENTILES}, nan, nan, factor, None,
                                default, "no valid clip has a value: keep the default weight")
-    nonzero = float(np.count_nonzero(values) / len(values))
+    # Values a millionth of the largest are rounding noise of a clean clip (a sole 1e-8 m into the floor), not a
+    # small artifact: they count as zero, or a percentile of them would make an absurd weight.
+    noise = NOISE_SHARE * float(np.abs(values).max())
+    nonzero = float(np.count_nonzero(np.abs(values) > noise) / len(values))
     boundary = float(np.percentile(values, percentile))
     weight: float | None = None
     note = ""
-    if boundary > 0:
+    if boundary > noise:
         weight = factor / boundary
     else:  # most clips are free of this artifact, so the percentile cannot tell what an acceptable amount is
         note = f"zero on {100 * (1 - nonzero):.1f} % of clips: keep the default weight"

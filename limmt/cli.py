@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import click
+import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -339,6 +340,76 @@ def _print_score_summary(summary: dict[str, Any]) -> None:
         for row in summary["worst"]:
             worst.add_row(*(f"{v:.1f}" if isinstance(v, float) else str(v) for v in row.values()))
         out.print(worst)
+
+
+# ------------------------------------------------------------------------------------------------------ analyze
+
+
+@cli.group(cls=ListingGroup)
+def analyze() -> None:
+    """Study a scored corpus: calibrate the physics weights."""
+
+
+def _role(value: str) -> tuple[str, str]:
+    term, _, role = value.partition("=")
+    if not role:
+        raise click.BadParameter(f"expected TERM=ROLE, e.g. jerk=friendly; got {value!r}")
+    return term, role
+
+
+@analyze.command("calibrate")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--percentile", type=click.FloatRange(0, 100, min_open=True), default=95.0, show_default=True,
+              help="The percentile of each term over the valid clips taken as its boundary.")
+@click.option("--role", "roles", multiple=True, metavar="TERM=ROLE",
+              help="A term's role (toxic, neutral or friendly) instead of the paper's; repeatable.")
+@click.option("--clusters", type=click.IntRange(min=1), default=20, show_default=True,
+              help="Clusters to slice S_phy within (k-means over --clusters-from).")
+@click.option("--clusters-from", "cluster_column",
+              help="An (N, D) column to cluster by, e.g. an embedding (default: joint position and speed statistics).")
+@click.option("--selections/--no-selections", default=True, show_default=True,
+              help="Write the sensitivity subsets and the S_phy slices as named selections.")
+@json_option
+def analyze_calibrate(store: Path, percentile: float, roles: tuple[str, ...], clusters: int,
+                      cluster_column: str | None, selections: bool, json_: bool) -> None:
+    """Calibrate the physics weights from a scored corpus (paper §4.5) and print them as a block for a spec.
+
+    Each term's boundary is a percentile of it over the clips that passed the hard constraints; the weight is
+    10/boundary for toxic terms and 1/boundary for the others. Also writes, as selections, the sensitivity subsets
+    (calib-<term>-best90: the best 90 % by each term alone) and the §4.4 slices (sphy-slice-00-10 ... 90-100: S_phy
+    deciles within clusters of similar motion), so a tracker can be trained on each."""
+    from limmt.calibrate import calibrate, clip_descriptors, score_slices, sensitivity_subsets, write_selections
+    from limmt.formats.corpus import Corpus
+    from limmt.kmeans import kmeans
+
+    corpus = Corpus.open(store, writable=selections)
+    result = calibrate(corpus, percentile=percentile, roles=dict(_role(r) for r in roles))
+    written: dict[str, int] = {}
+    if selections:
+        features = corpus.read_column(cluster_column) if cluster_column else clip_descriptors(corpus)
+        if features.ndim == 1:
+            features = features[:, None]
+        labels, _ = kmeans(np.asarray(features, dtype=np.float64), min(clusters, corpus.n_clips))
+        subsets = {**sensitivity_subsets(corpus), **score_slices(corpus, labels)}
+        write_selections(corpus, subsets, {"percentile": percentile, "keep_share": 0.9, "clusters": clusters,
+                                           "clusters_from": cluster_column or "joint statistics"})
+        written = {name: int(indices.size) for name, indices in subsets.items()}
+    if json_:
+        print_json({**result.to_dict(), "weights_block": result.weights_block(), "selections": written})
+        return
+    table = Table(title=f"penalty terms over {result.valid:,} valid clips", title_justify="left")
+    for header in ("term", "unit", "role", "p50", "p90", "p95", "p99", "max", "boundary", "weight", "default"):
+        table.add_column(header, justify="left" if header in ("term", "unit", "role") else "right",
+                         no_wrap=header == "term")
+    for term in result.terms.values():
+        numbers = [term.percentiles["p50"], term.percentiles["p90"], term.percentiles["p95"],
+                   term.percentiles["p99"], term.max, term.boundary, term.weight, term.default_weight]
+        table.add_row(term.name, term.unit, term.role, *("-" if v is None else f"{v:.4g}" for v in numbers))
+    out.print(table)
+    click.echo(result.weights_block())
+    if written:
+        err.print(f"Wrote {len(written)} selections: " + ", ".join(f"{n} ({k})" for n, k in written.items()),
+                  highlight=False)
 
 
 # ------------------------------------------------------------------------------------------------------ robot

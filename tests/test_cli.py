@@ -148,3 +148,63 @@ def test_robot_info_json():
     reduced = json.loads(run("robot", "info", "--variant", "23dof", "--json").output)
     assert len(reduced["joints"]) == 23 and reduced["nq"] == 30
     assert run("robot", "info", "h1").exit_code == 2
+
+
+def synthetic_store(tmp_path, clips=30):
+    store = tmp_path / "synth.zarr"
+    assert run("corpus", "synth", "--clips", clips, "--seed", 2, "--out", store).exit_code == 0
+    return store
+
+
+def test_score_prints_a_summary_and_json(tmp_path):
+    store = synthetic_store(tmp_path)
+    result = run("score", store, "--workers", 1)
+    assert result.exit_code == 0, result.output
+    assert "Scored 30 clips" in result.stderr
+    for word in ("kept", "penalty terms", "foot_sliding", "worst clips"):
+        assert word in result.stdout
+    again = json.loads(run("score", store, "--json", "--workers", 1).stdout)
+    assert again["run"]["scored"] == 0 and again["run"]["reused"] == 30  # nothing to redo
+    corpus = Corpus.open(store)
+    artifact = corpus.read_column("labels/artifact")
+    assert again["counts"]["kept"] == int((artifact == "none").sum())  # 9 clips of 30 carry an artifact
+    assert {row["term"] for row in again["terms"]} == {"floating", "penetration", "velocity", "foot_sliding",
+                                                      "self_collision", "jerk"}
+    worst = again["worst"]
+    assert len(worst) == min(10, again["counts"]["dropped"]) and all(row["reason"] for row in worst)
+
+
+def test_score_with_a_config_file(tmp_path):
+    store = synthetic_store(tmp_path, clips=10)
+    config = tmp_path / "score.yaml"
+    config.write_text("score:\n  type: physics\n  threshold: 101\n")
+    summary = json.loads(run("score", store, "--config", config, "--json", "--workers", 1).stdout)
+    counts = summary["counts"]
+    assert counts["kept"] == 0 and counts["below_threshold"] == 10 - counts["invalid"]
+    config.write_text("score:\n  type: physics\n  terms:\n    floating: {windw_s: 1}\n")
+    result = run("score", store, "--config", config)
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"{config}:3:3: score.terms: term 'floating': windw_s")
+
+
+def test_score_errors_are_one_line(tmp_path):
+    result = run("score", tmp_path / "missing.zarr")
+    assert result.exit_code == 2 and result.stderr.startswith("Error:") and "does not exist" in result.stderr
+    result = run("score", synthetic_store(tmp_path, clips=5), "--executor", "dask")
+    assert result.exit_code == 2 and "--address" in result.stderr
+
+
+def test_analyze_calibrate_prints_weights_and_writes_selections(tmp_path):
+    import yaml
+
+    store = synthetic_store(tmp_path)
+    run("score", store, "--workers", 1)
+    result = run("analyze", "calibrate", store, "--clusters", 3)
+    assert result.exit_code == 0, result.output
+    block = yaml.safe_load(result.stdout[result.stdout.index("score:"):])
+    assert block["score"]["type"] == "physics" and set(block["score"]["terms"]) >= {"floating", "jerk"}
+    names = {s.name for s in Corpus.open(store).selections()}
+    assert {"calib-floating-best90", "sphy-slice-00-10", "sphy-slice-90-100"} <= names
+    data = json.loads(run("analyze", "calibrate", store, "--json", "--no-selections").stdout)
+    assert data["percentile"] == 95.0 and data["selections"] == {}
+    assert run("analyze", "calibrate", store, "--role", "jerk").exit_code == 2

@@ -12,7 +12,7 @@ import limmt
 from limmt.errors import LimmtError, SpecError
 from limmt.plugins.manager import build_plugin_manager, set_plugin_manager
 from limmt.plugins.registry import Registry
-from limmt.spec import load_spec, parse_spec, spec_json_schema
+from limmt.spec import load_spec, load_stage, parse_spec, spec_json_schema
 
 
 class FakeScorer:
@@ -257,3 +257,18 @@ def test_executor_is_local_or_dask():
     with pytest.raises(SpecError) as caught:
         parse_spec("corpus: {store: c.zarr}\nexecutor: {type: ray}\n", registry=registry)
     assert caught.value.problems == [(2, 18, "unknown executor type 'ray'; choose one of: dask, local")]
+
+
+def test_load_stage_reads_a_block_or_a_whole_spec(registry: Registry, tmp_path: Path) -> None:
+    block = tmp_path / "score.yaml"
+    block.write_text("score: {type: fake, threshold: 70}\n")
+    assert load_stage(block, "score", registry).threshold == 70
+    whole = tmp_path / "spec.yaml"
+    whole.write_text("corpus: {store: s}\nscore:\n  type: fake\n  treshold: 1\n")
+    with pytest.raises(SpecError) as caught:
+        load_stage(whole, "score", registry)
+    assert caught.value.problems[0][:2] == (4, 3) and "did you mean 'threshold'" in caught.value.problems[0][2]
+    other = tmp_path / "other.yaml"
+    other.write_text("corpus: {store: s}\n")
+    with pytest.raises(SpecError, match="expected a mapping with a 'score' key"):
+        load_stage(other, "score", registry)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic_core import PydanticCustomError
 
 import limmt
 from limmt.complexity import motion_complexity
@@ -58,15 +59,21 @@ class PhysicsConfig(BaseModel):
         known = registered_terms()
         for name in value:
             if name not in known:
-                raise ValueError(str(UnknownChoiceError("penalty term", name, list(known))))
+                raise _settings_error(str(UnknownChoiceError("penalty term", name, list(known))))
         resolved = {}
         for name, term in known.items():
             try:
                 resolved[name] = term.Config.model_validate(value.get(name, {})).model_dump(mode="json")
             except ValidationError as error:
                 problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or name}: {e['msg']}" for e in error.errors())
-                raise ValueError(f"term {name!r}: {problems}") from None
+                raise _settings_error(f"term {name!r}: {problems}") from None
         return resolved
+
+
+def _settings_error(message: str) -> PydanticCustomError:
+    # A custom error carries the message as it is (a ValueError gets "Value error, " put in front); passed as context,
+    # since pydantic would read braces in the message as placeholders.
+    return PydanticCustomError("term_settings", "{message}", {"message": message})
 
 
 class PhysicsScorer(Scorer):
@@ -152,9 +159,9 @@ class PhysicsScorer(Scorer):
                           "p90": float(p90), "p99": float(p99), "max": float(value.max()) if value.size else np.nan,
                           "mean_loss": float(np.nanmean(losses[row])) if names.size else np.nan,
                           "decisive": int(decisive[row]) if dropped.any() else 0})
-        order = np.argsort(np.where(failed, -np.inf, s_phy), kind="stable")
-        rows = [{"clip": str(names[i]), "s_phy": float(s_phy[i]), "reason": str(reason[i])}
-                for i in order[:worst] if not keep[i]]
+        dropped_clips = np.flatnonzero(~keep)  # failures first, then the lowest S_phy
+        order = dropped_clips[np.argsort(np.where(failed, -np.inf, s_phy)[dropped_clips], kind="stable")]
+        rows = [{"clip": str(names[i]), "s_phy": float(s_phy[i]), "reason": str(reason[i])} for i in order[:worst]]
         return {"counts": counts, "terms": terms, "worst": rows}
 
 
