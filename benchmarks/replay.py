@@ -18,6 +18,7 @@ import numpy as np
 from limmt.formats.unitree_csv import UnitreeCsv
 from limmt.replay import Replayer
 from limmt.robot import load_robot
+from limmt.robot_model import load_mujoco
 from limmt.synthetic import Synthesizer
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "lafan1_g1_csv"
@@ -59,14 +60,18 @@ def main() -> None:
     os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core, as the goal is stated
     qpos, what = motion(args.frames)
     replayer = Replayer()
-    bare_s = best_of(args.repeats, lambda: bare_loop(replayer.model, qpos))
+    bare_s = best_of(args.repeats, lambda: bare_loop(load_mujoco(scene=True), qpos))
+    trimmed_s = best_of(args.repeats, lambda: bare_loop(replayer.model, qpos))
     replay_s = best_of(args.repeats, lambda: replayer.replay(qpos, 30.0))
     print(f"{args.frames} frames of {what}, one core, best of {args.repeats}")
-    print(f"  bare mj_kinematics + mj_collision loop  {args.frames / bare_s:9.0f} frames/s")
+    print(f"  bare mj_kinematics + mj_collision loop  {args.frames / bare_s:9.0f} frames/s   (the robot's scene model)")
+    print(f"    the same on the replay's model        {args.frames / trimmed_s:9.0f} frames/s   (the floor out of "
+          f"collision: the replay computes floor contact from the geom poses)")
     print(f"  Replayer.replay                         {args.frames / replay_s:9.0f} frames/s")
     ratio = bare_s / replay_s
     verdict = "met" if ratio >= 0.7 else "NOT met"
     print(f"  ratio replay / bare loop                {ratio:9.2f}   goal >= 0.7  {verdict}")
+    print(f"    against the loop on the replay's model{trimmed_s / replay_s:9.2f}   (the replay's own overhead)")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@
     python benchmarks/score.py --frames 10000
 
 The corpus is a temporary store. The one-core figures run pinned to the first core: the bare ``mj_kinematics`` +
-``mj_collision`` loop of benchmarks/replay.py (the floor under any replay), ``Replayer.replay`` per clip, and
+``mj_collision`` loop of benchmarks/replay.py on the robot's scene model (the goal: scoring at 0.7 of it or better),
+``Replayer.replay`` per clip, and
 ``score_corpus`` through the inline executor. Worker pools run on all cores; each is started, and scores the
 corpus once, before it is timed. Every figure is the best of ``--repeats``; the per-part profile is one pass.
 """
@@ -34,11 +35,13 @@ from limmt.formats.unitree_csv import UnitreeCsv
 from limmt.plugins.builtin.physics import PhysicsScorer
 from limmt.replay import Replayer
 from limmt.robot import load_robot
+from limmt.robot_model import load_mujoco
 from limmt.scoring import ScoreRun, score_corpus
 from limmt.synthetic import write_corpus
 
 perf = time.perf_counter
 CLIP_FRAMES = 300  # 10 s at 30 fps
+CUT_OFFSETS = (0, 100, 200)
 AMASS_FRAMES = 4_000_000
 AMASS_FPS = 30.0
 SYNTHETIC_MEAN_FRAMES = 180  # synthetic clips last 2-10 s at 30 fps
@@ -52,16 +55,18 @@ def build_corpus(path: Path, frames: int, seed: int) -> tuple[Corpus, str]:
         corpus = Corpus.create(path, robot)
         total = 0
         with corpus.writer(provenance={"benchmark": "score"}) as writer:
-            for csv in sorted(DATA.glob("*.csv")):
-                track = UnitreeCsv().read(csv, robot)[0]
-                for lo in range(0, track.length - CLIP_FRAMES + 1, CLIP_FRAMES):
-                    if total + CLIP_FRAMES > frames:
-                        break
-                    piece = dataclasses.replace(track, name=f"{track.name}_{lo:05d}",
-                                                qpos=track.qpos[lo : lo + CLIP_FRAMES])
-                    total += CLIP_FRAMES * writer.append(piece)
-        files = len(list(DATA.glob("*.csv")))
-        what = f"Unitree's LaFAN1 G1 retargets ({files} files) cut into {CLIP_FRAMES}-frame clips"
+            tracks = [UnitreeCsv().read(csv, robot)[0] for csv in sorted(DATA.glob("*.csv"))]
+            # Cut at three offsets, so the ~19,000 real frames make three times as many distinct clips.
+            for offset in CUT_OFFSETS:
+                for track in tracks:
+                    for lo in range(offset, track.length - CLIP_FRAMES + 1, CLIP_FRAMES):
+                        if total + CLIP_FRAMES > frames:
+                            break
+                        piece = dataclasses.replace(track, name=f"{track.name}_{lo:05d}",
+                                                    qpos=track.qpos[lo : lo + CLIP_FRAMES])
+                        total += CLIP_FRAMES * writer.append(piece)
+        what = (f"Unitree's LaFAN1 G1 retargets ({len(tracks)} files) cut into {CLIP_FRAMES}-frame clips at offsets "
+                f"{', '.join(map(str, CUT_OFFSETS))}")
     else:
         write_corpus(path, max(1, round(frames / SYNTHETIC_MEAN_FRAMES)), seed)
         what = "synthetic clips (limmt.synthetic.write_corpus, 2-10 s, 30% with an artifact)"
@@ -138,7 +143,7 @@ def verdict(ratio: float, goal: float) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=20_000, help="about how many frames the corpus holds")
+    parser.add_argument("--frames", type=int, default=60_000, help="about how many frames the corpus holds")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0, help="of the synthetic corpus")
     args = parser.parse_args()
@@ -149,13 +154,14 @@ def main() -> None:
         clips = list(corpus.iter_clips())
         n_clips, frames = len(clips), sum(c.length for c in clips)
         all_cores = one_core()
-        print(f"{n_clips} clips, {frames:,} frames of {what}; {len(all_cores)} cores; best of {args.repeats}")
+        print(f"{n_clips} clips, {frames:,} frames of {what}; {len(all_cores)} cores "
+              f"(load average {os.getloadavg()[0]:.2f}: other work skews the 2-worker figures); best of {args.repeats}")
 
         # One core: the floor, the replay, and scoring through the inline executor.
         print("one core")
         replayer = Replayer()
         qpos = np.concatenate([c.qpos for c in clips])
-        bare_s = best_of(args.repeats, lambda: bare_loop(replayer.model, qpos))
+        bare_s = best_of(args.repeats, lambda: bare_loop(load_mujoco(scene=True), qpos))
         replay_s = best_of(args.repeats, lambda: [replayer.replay(c.qpos, c.fps) for c in clips])
         scorer = PhysicsScorer()
         inline = best_run(args.repeats, lambda: timed(corpus, scorer, InlineExecutor()))
@@ -169,11 +175,10 @@ def main() -> None:
         row("  of which the fixed cost of a run", f"{inline.fixed_s * 1e3:.0f} ms",
             "(open, split, write the columns; not per frame)")
         row("  scoring proper, without it", f"{inline_steady:,.0f} frames/s")
-        row("ratio scoring / Replayer.replay", f"{inline_fps / replay_fps:.2f}", verdict(inline_fps / replay_fps, 0.7))
-        row("  without the fixed cost of a run", f"{inline_steady / replay_fps:.2f}",
-            verdict(inline_steady / replay_fps, 0.7))
-        row("ratio scoring / bare loop", f"{inline_fps / bare_fps:.2f}", "(for information)")
-        row("  without the fixed cost of a run", f"{inline_steady / bare_fps:.2f}", "(for information)")
+        row("ratio scoring / bare loop", f"{inline_fps / bare_fps:.2f}", verdict(inline_fps / bare_fps, 0.7))
+        row("  without the fixed cost of a run", f"{inline_steady / bare_fps:.2f}",
+            verdict(inline_steady / bare_fps, 0.7))
+        row("ratio scoring / Replayer.replay", f"{inline_fps / replay_fps:.2f}", "(for information)")
 
         # Where one pass of PhysicsScorer.score spends its time (still one core, everything warm).
         parts, score_s = profile(scorer, clips)

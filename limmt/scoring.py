@@ -202,8 +202,8 @@ def score_corpus(corpus: Corpus, scorer: Scorer, executor: Executor, *, resume: 
                 _save_checkpoint(checkpoint, producer, table)
             raise
         if from_columns < corpus.n_clips:
-            for path, values in table.values.items():
-                corpus.write_column(path, values.astype(str) if values.dtype == object else values, producer)
+            corpus.write_columns({path: values.astype(str) if values.dtype == object else values
+                                  for path, values in table.values.items()}, producer)
             corpus.add_provenance("score", {"scorer": scorer.name, "config_hash": producer.config_hash,
                                             "scored": scored, "reused": reused, "failed": failed})
     checkpoint.unlink(missing_ok=True)

@@ -1,10 +1,12 @@
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
 from limmt.formats.unitree_csv import UnitreeCsv
 from limmt.replay import Replayer, finite_differences
+from limmt.robot_model import load_mujoco
 
 from .poses import ROBOT, cross_forearms, joint_column, standing
 
@@ -76,3 +78,31 @@ def test_unitrees_lafan1_retargets_stand_on_the_floor(shared_data, replayer):
 def test_wrong_width_is_refused(replayer):
     with pytest.raises(ValueError, match="qpos must be"):
         replayer.replay(np.zeros((3, 30)), 30)
+
+
+def test_floor_depth_matches_mujocos_own_plane_contacts(replayer):
+    """Random poses, tilted and lowered into the floor: the replay's analytic floor depth against the deepest plane
+    contact MuJoCo's collision pass finds on the robot's own scene model."""
+    model = load_mujoco(scene=True)  # the shipped model: floor contacts through MuJoCo's own pipeline
+    data = mujoco.MjData(model)
+    floor = model.geom("floor").id
+    rng = np.random.default_rng(3)
+    frames = 300
+    qpos = np.zeros((frames, model.nq))
+    limits = ROBOT.position_limits
+    qpos[:, 7:] = rng.uniform(limits[:, 0], limits[:, 1], (frames, ROBOT.ndof))
+    turns = rng.normal(size=(frames, 4))
+    qpos[:, 3:7] = turns / np.linalg.norm(turns, axis=1, keepdims=True)
+    qpos[:, 2] = rng.uniform(0.0, 0.8, frames)  # from lying in the floor to standing over it
+    expected = np.zeros(frames)
+    for t in range(frames):
+        data.qpos[:] = qpos[t]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        contacts = data.contact
+        on_floor = (contacts.geom == floor).any(axis=1)
+        if on_floor.any():
+            expected[t] = max(0.0, -contacts.dist[on_floor].min())
+    depth = replayer.replay(qpos, 30.0).floor_penetration
+    assert (expected > 0.05).sum() > 100  # most poses reach well into the floor
+    np.testing.assert_allclose(depth, expected, atol=1e-9)

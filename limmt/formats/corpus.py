@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -361,22 +361,33 @@ class Corpus:
             values: (N,) or (N, D) with N the number of clips; numbers, booleans or strings.
             producer: the plugin, version and config that computed it.
         """
+        self.write_columns({path: values}, producer)
+
+    def write_columns(self, columns: Mapping[str, np.ndarray | Sequence[Any]], producer: Producer) -> None:
+        """Store several derived columns of one producer (see :meth:`write_column`), committed together: all of
+        them become visible at once, and a scorer's dozen columns cost one commit, not twelve."""
         self._require_writable()
-        _check_column_path(path)
-        values = np.asarray(values)
-        if values.dtype.kind in "OU":
-            values = values.astype(STRING)
-        if values.dtype.kind not in "biufT":
-            raise LimmtError(f"column {path!r}: values must be numbers, booleans or strings, not {values.dtype}")
-        if values.ndim not in (1, 2) or values.shape[0] != self.n_clips:
-            raise LimmtError(f"column {path!r}: expected shape ({self.n_clips},) or ({self.n_clips}, D) — one row "
-                             f"per clip — got {values.shape}")
+        arrays = {}
+        for path, values in columns.items():
+            _check_column_path(path)
+            values = np.asarray(values)
+            if values.dtype.kind in "OU":
+                values = values.astype(STRING)
+            if values.dtype.kind not in "biufT":
+                raise LimmtError(f"column {path!r}: values must be numbers, booleans or strings, not {values.dtype}")
+            if values.ndim not in (1, 2) or values.shape[0] != self.n_clips:
+                raise LimmtError(f"column {path!r}: expected shape ({self.n_clips},) or ({self.n_clips}, D) — one "
+                                 f"row per clip — got {values.shape}")
+            arrays[path] = values
+        stamp = producer.model_dump()
         with self._lock:
-            array = _create_column(self._root, path, values.shape, values.dtype, overwrite=True)
-            array[...] = values
-            array.attrs.put({"producer": producer.model_dump()})
-            self._index("columns", path, {"shape": list(values.shape), "dtype": str(array.dtype),
-                                          "producer": producer.model_dump()})
+            entries = {}
+            for path, values in arrays.items():
+                array = _create_column(self._root, path, values.shape, values.dtype, overwrite=True,
+                                       attributes={"producer": stamp})
+                array[...] = values
+                entries[path] = {"shape": list(values.shape), "dtype": str(array.dtype), "producer": stamp}
+            self._index("columns", entries)
 
     def read_column(self, path: str) -> np.ndarray:
         """A derived column, (N,) or (N, D)."""
@@ -399,15 +410,16 @@ class Corpus:
             raise LimmtError(f"selection {name!r}: clip indices must lie in [0, {self.n_clips}), "
                              f"got {chosen[0]}..{chosen[-1]}")
         with self._lock:
-            array = _create_column(self._root, f"selections/{name}", chosen.shape, np.int64, overwrite=True)
+            array = _create_column(self._root, f"selections/{name}", chosen.shape, np.int64, overwrite=True,
+                                   attributes={"producer": producer.model_dump()})
             array[...] = chosen
-            array.attrs.put({"producer": producer.model_dump()})
-            self._index("selections", name, {"size": int(chosen.size), "producer": producer.model_dump()})
+            self._index("selections", {name: {"size": int(chosen.size), "producer": producer.model_dump()}})
 
-    def _index(self, kind: str, key: str, entry: dict[str, Any]) -> None:
-        """Record a derived array in the root attributes (after the array itself is written: the commit point)."""
+    def _index(self, kind: str, entries: dict[str, dict[str, Any]]) -> None:
+        """Record derived arrays in the root attributes (after the arrays themselves are written: the commit
+        point)."""
         self.refresh()
-        self._commit(**{kind: {**self._attrs[kind], key: entry}})
+        self._commit(**{kind: {**self._attrs[kind], **entries}})
 
     def read_selection(self, name: str) -> np.ndarray:
         """The sorted clip indices of a selection."""
@@ -551,8 +563,8 @@ class CorpusWriter:
 # --------------------------------------------------------------------------------------------------- helpers
 
 
-def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: Any,
-                   overwrite: bool = False) -> zarr.Array:
+def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: Any, overwrite: bool = False,
+                   attributes: dict[str, Any] | None = None) -> zarr.Array:
     chunks = (CLIP_CHUNK, *shape[1:])
     is_string = np.dtype(dtype).kind == "T"
     with warnings.catch_warnings():
@@ -560,7 +572,7 @@ def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: A
         warnings.filterwarnings("ignore", message=".*not part of the Zarr format 3 specification.*")
         return root.create_array(
             path, shape=shape, dtype=str if is_string else dtype, chunks=chunks, overwrite=overwrite,
-            compressors=None if is_string else _CODEC,
+            compressors=None if is_string else _CODEC, attributes=attributes,
         )
 
 

@@ -116,7 +116,7 @@ class FootSliding(PenaltyTerm):
         velocity = np.gradient(replay.sole_pos, 1.0 / replay.fps, axis=0)  # (T, F, S, 3) m/s
         planted = (replay.sole_bottom < self.config.contact_height) & (
             np.abs(velocity[..., 2]) < self.config.max_vertical_speed)
-        slip = np.where(planted, np.linalg.norm(velocity[..., :2], axis=-1), np.inf).min(axis=2)  # (T, F)
+        slip = np.where(planted, np.hypot(velocity[..., 0], velocity[..., 1]), np.inf).min(axis=2)  # (T, F)
         standing = planted.any(axis=2)
         if not standing.any():
             return 0.0
