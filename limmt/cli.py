@@ -3,6 +3,7 @@ stderr. A user error exits with code 2 and a short message; ``--debug`` shows th
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -266,8 +267,9 @@ def executor_options(f: Any) -> Any:
     from limmt.executor import EXECUTORS
 
     f = click.option("--address", help="The Dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask).")(f)
-    f = click.option("--executor", "executor_kind", type=click.Choice(EXECUTORS), default="local", show_default=True,
-                     help="local: a process pool here; dask: a Dask cluster; inline: this process.")(f)
+    f = click.option("--executor", "executor_kind", type=click.Choice(EXECUTORS),
+                     help="local (default): a process pool here; dask: a Dask cluster; inline: this process. "
+                          "Without it, a --config spec's executor: block decides.")(f)
     return click.option("--workers", type=click.IntRange(min=1),
                         help="Worker processes of the local pool (default: one per core).")(f)
 
@@ -280,8 +282,8 @@ def executor_options(f: Any) -> Any:
 @click.option("--resume", is_flag=True, help="Continue the run an interruption stopped.")
 @click.option("--force", is_flag=True, help="Score every clip again, even those scored with the same settings.")
 @json_option
-def score(store: Path, config_file: Path | None, workers: int | None, executor_kind: str, address: str | None,
-          resume: bool, force: bool, json_: bool) -> None:
+def score(store: Path, config_file: Path | None, workers: int | None, executor_kind: str | None,
+          address: str | None, resume: bool, force: bool, json_: bool) -> None:
     """Score every clip of a corpus (Stage I) and write the scorer's columns, e.g. scores/physics/s_phy and keep.
 
     Prints kept and dropped counts, the distribution of each penalty term and the worst clips with their reasons.
@@ -294,10 +296,14 @@ def score(store: Path, config_file: Path | None, workers: int | None, executor_k
 
     corpus = Corpus.open(store, writable=True)
     scorer = make_scorer(load_stage(config_file, "score") if config_file else None, corpus.robot)
+    if executor_kind is None and config_file and (planned := load_stage(config_file, "executor", required=False)):
+        executor_kind = planned.type
+        workers = workers or getattr(planned, "workers", None)
+        address = address or getattr(planned, "address", None)
     if not resume and checkpoint_path(store, scorer.name).exists():
         err.print(f"Discarding the checkpoint of an interrupted run ({checkpoint_path(store, scorer.name)}); "
                   f"--resume continues it instead", highlight=False)
-    with make_executor(executor_kind, workers=workers, address=address) as executor, Progress(
+    with make_executor(executor_kind or "local", workers=workers, address=address) as executor, Progress(
             TextColumn(f"[bold]Scoring ({scorer.name})"), BarColumn(), MofNCompleteColumn(),
             TextColumn("clips"), TimeElapsedColumn(), console=err, transient=True) as progress:
         task = progress.add_task("", total=None)
@@ -305,17 +311,23 @@ def score(store: Path, config_file: Path | None, workers: int | None, executor_k
         def advance(clips: int, frames: int, total_clips: int, total_frames: int) -> None:
             progress.update(task, completed=clips, total=total_clips)
 
-        run = score_corpus(corpus, scorer, executor, resume=resume, force=force, on_progress=advance)
+        try:
+            run = score_corpus(corpus, scorer, executor, resume=resume, force=force, on_progress=advance)
+        except KeyboardInterrupt:
+            progress.stop()
+            kept = checkpoint_path(store, scorer.name)
+            err.print("Interrupted; " + (f"the clips scored so far are kept in {kept}: run the same command with "
+                                         f"--resume to go on" if kept.exists() else "nothing was scored yet"),
+                      highlight=False)
+            sys.exit(130)
     values = {path: corpus.read_column(path) for path in scorer.columns()}
-    summary = {"run": {"scorer": run.scorer, "clips": run.clips, "scored": run.scored, "reused": run.reused,
-                       "failed": run.failed, "frames": run.frames, "seconds": round(run.seconds, 2),
-                       "workers": executor.workers},
+    summary = {"run": {**dataclasses.asdict(run), "seconds": round(run.seconds, 2)},
                **scorer.summary(values, corpus.clip_column("name"))}
     if json_:
         print_json(summary)
         return
     rate = f", {run.frames / run.seconds:,.0f} frames/s" if run.frames and run.seconds else ""
-    err.print(f"Scored {run.scored} clips ({run.frames:,} frames) in {run.seconds:.1f} s on {executor.workers} "
+    err.print(f"Scored {run.scored} clips ({run.frames:,} frames) in {run.seconds:.1f} s on {run.workers} "
               f"worker(s){rate}; {run.reused} reused", highlight=False)
     _print_score_summary(summary)
 

@@ -47,6 +47,7 @@ class ScoreRun:
         failed: clips of this run whose scoring raised.
         frames: frames scored by this run.
         seconds: wall time of the scoring.
+        workers: how many tasks the executor ran at once.
     """
 
     scorer: str
@@ -56,6 +57,7 @@ class ScoreRun:
     failed: int
     frames: int
     seconds: float
+    workers: int
 
 
 def checkpoint_path(store: Path, scorer: str) -> Path:
@@ -209,4 +211,5 @@ def score_corpus(corpus: Corpus, scorer: Scorer, executor: Executor, *, resume: 
     checkpoint.unlink(missing_ok=True)
     if checkpoint.parent.exists() and not any(checkpoint.parent.iterdir()):
         checkpoint.parent.rmdir()
-    return ScoreRun(scorer.name, corpus.n_clips, scored, reused, failed, frames, time.perf_counter() - started)
+    return ScoreRun(scorer.name, corpus.n_clips, scored, reused, failed, frames, time.perf_counter() - started,
+                    executor.workers)

@@ -155,6 +155,9 @@ def _config_model(component: Component) -> type[BaseModel]:
                         type=(Literal[component.name], ...))
 
 
+_EXECUTOR = _tagged("executor", "executors", {"local": LocalExecutorSpec, "dask": DaskExecutorSpec})
+
+
 def _stage_types(registry: Registry) -> dict[str, Any]:
     """Per stage key, the type that validates its mapping (picked by ``type:`` among the registered components)."""
     return {key: _tagged(KIND_SINGULAR[kind], kind, {c.name: _config_model(c) for c in registry.components(kind)})
@@ -175,8 +178,7 @@ def spec_model(registry: Registry | None = None) -> type[Spec]:
     export = create_model("Export", __base__=Export, type=(_choice("format", "formats", formats), ...))
     return create_model(
         "Spec", __base__=Spec, corpus=(corpus, ...),
-        executor=(_tagged("executor", "executors", {"local": LocalExecutorSpec, "dask": DaskExecutorSpec}) | None,
-                  None),
+        executor=(_EXECUTOR | None, None),
         score=(stages["score"] | None, None), embed=(stages["embed"] | None, None),
         select=(dict[str, sampler] | None, None), export=(list[export] | None, None),
         track=(stages["track"] | None, None))
@@ -207,9 +209,11 @@ def load_spec(path: str | Path, registry: Registry | None = None) -> Spec:
     return parse_spec(_read(path), path, registry)
 
 
-def load_stage(path: str | Path, stage: str, registry: Registry | None = None) -> BaseModel:
-    """The validated ``stage`` block (a key of ``STAGE_KINDS``, e.g. ``score``) of a YAML file: a whole spec, or a
-    file that holds just that block. Other keys of the file are not checked.
+def load_stage(path: str | Path, stage: str, registry: Registry | None = None, *,
+               required: bool = True) -> BaseModel | None:
+    """The validated ``stage`` block (a key of ``STAGE_KINDS``, e.g. ``score``, or ``executor``) of a YAML file: a
+    whole spec, or a file that holds just that block. Other keys of the file are not checked. A file without the
+    block is an error when ``required``, else gives None.
 
     Raises:
         LimmtError: the file cannot be read.
@@ -218,10 +222,13 @@ def load_stage(path: str | Path, stage: str, registry: Registry | None = None) -
     path = Path(path)
     doc = yamlpos.parse(_read(path))
     problems = list(doc.problems)
-    if not problems and not (isinstance(doc.data, dict) and stage in doc.data):
+    present = isinstance(doc.data, dict) and stage in doc.data
+    if not problems and not present:
+        if not required:
+            return None
         problems.append((1, 1, f"expected a mapping with a '{stage}' key, e.g. '{stage}: {{type: ...}}'"))
     if not problems:
-        stage_type = _stage_types(registry or get_registry())[stage]
+        stage_type = _EXECUTOR if stage == "executor" else _stage_types(registry or get_registry())[stage]
         model = create_model(f"{stage}-file", __base__=_Strict, **{stage: (stage_type, ...)})
         try:
             return getattr(model.model_validate({stage: doc.data[stage]}), stage)

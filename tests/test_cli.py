@@ -208,3 +208,36 @@ def test_analyze_calibrate_prints_weights_and_writes_selections(tmp_path):
     data = json.loads(run("analyze", "calibrate", store, "--json", "--no-selections").stdout)
     assert data["percentile"] == 95.0 and data["selections"] == {}
     assert run("analyze", "calibrate", store, "--role", "jerk").exit_code == 2
+
+
+def test_an_interrupted_score_says_how_to_resume(tmp_path, monkeypatch):
+    import limmt.scoring
+
+    store = synthetic_store(tmp_path, clips=40)  # about 7,000 frames: tasks of 2,000
+    real = limmt.scoring._run_task
+    calls = []
+
+    def interrupt_on_the_second_task(task):  # noqa: ANN001, ANN202
+        calls.append(task)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(limmt.scoring, "_run_task", interrupt_on_the_second_task)
+    result = CliRunner().invoke(cli, ["score", str(store), "--workers", "1"])
+    assert result.exit_code == 130
+    assert "run the same command with --resume" in result.stderr
+    monkeypatch.setattr(limmt.scoring, "_run_task", real)
+    resumed = json.loads(run("score", store, "--workers", 1, "--resume", "--json").stdout)
+    assert resumed["run"]["reused"] > 0 and resumed["run"]["scored"] + resumed["run"]["reused"] == 40
+
+
+def test_score_runs_on_the_executor_a_spec_names(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    store = synthetic_store(tmp_path, clips=8)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        spec = tmp_path / "spec.yaml"
+        spec.write_text(f"corpus: {{store: {store}}}\nexecutor: {{type: dask, address: {cluster.scheduler_address}}}\n"
+                        f"score: {{type: physics}}\n")
+        summary = json.loads(run("score", store, "--config", spec, "--json").stdout)
+    assert summary["run"]["scored"] == 8 and summary["run"]["workers"] == 1
