@@ -354,6 +354,76 @@ def _print_score_summary(summary: dict[str, Any]) -> None:
         out.print(worst)
 
 
+# ------------------------------------------------------------------------------------------------------ embed
+
+
+@cli.command("embed")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--config", "config_file", type=click.Path(path_type=Path),
+              help="A YAML file with an 'embed:' block (a spec will do); default: pae with the paper's settings.")
+@click.option("--checkpoint", "model", type=click.Path(path_type=Path),
+              help="The model file to reuse, or to write after training (default: beside the store).")
+@click.option("--retrain", is_flag=True, help="Train even when the model file exists, and overwrite it.")
+@json_option
+def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bool, json_: bool) -> None:
+    """Embed every clip of a scored corpus (Stage II) into embeddings/<embedder>, training the model on the clips
+    Stage I kept, or reusing a saved one.
+
+    Prints how many clips were embedded and trained on, the training's final loss and the embedding's statistics."""
+    from limmt.embedder import make_embedder
+    from limmt.embedding import embed_corpus
+    from limmt.formats.corpus import Corpus
+    from limmt.spec import load_stage
+
+    corpus = Corpus.open(store, writable=True)
+    embedder = make_embedder(load_stage(config_file, "embed") if config_file else None, corpus.robot)
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[loss]}"), TimeElapsedColumn(), console=err, transient=True) as progress:
+        task = progress.add_task(f"Training ({embedder.name})", total=None, loss="")
+
+        def fitting(stage: str, done: int, total: int, loss: float | None) -> None:
+            progress.update(task, description=f"Training ({embedder.name}): {stage}", completed=done, total=total,
+                            loss="" if loss is None else f"loss {loss:.4g}")
+
+        def embedding(done: int, total: int) -> None:
+            progress.update(task, description=f"Embedding ({embedder.name})", completed=done, total=total, loss="")
+
+        run = embed_corpus(corpus, embedder, model=model, retrain=retrain, on_fit_progress=fitting,
+                           on_embed_progress=embedding)
+    summary = {"run": dataclasses.asdict(run), "embedding": _embedding_statistics(corpus.read_column(run.column))}
+    if json_:
+        print_json(summary)
+        return
+    action = "trained on" if run.trained else "loaded (trained on"
+    err.print(f"Embedded {run.clips:,} clips into {run.column} in {run.embed_seconds:.1f} s; model {action} "
+              f"{run.trained_on:,} kept clips{'' if run.trained else ')'} in {run.fit_seconds:.1f} s: {run.model}",
+              highlight=False)
+    table = Table(show_header=False, box=None)
+    for label, value in {**run.fit, **summary["embedding"]}.items():
+        table.add_row(label.replace("_", " "), _figure(value))
+    out.print(table)
+
+
+def _embedding_statistics(values: np.ndarray) -> dict[str, Any]:
+    """What to know of an (N, D) embedding at a glance: its size, spread, and how many directions carry 95 % of
+    its variance (the d_eff of the paper's adaptive ratio)."""
+    centred = values - values.mean(axis=0)
+    variance = np.linalg.svd(centred, compute_uv=False) ** 2 if len(values) > 1 else np.zeros(1)
+    share = np.cumsum(variance) / variance.sum() if variance.sum() > 0 else np.ones(1)
+    return {"clips": int(values.shape[0]), "dimension": int(values.shape[1]),
+            "std_per_dimension_min": float(values.std(axis=0).min()),
+            "std_per_dimension_max": float(values.std(axis=0).max()),
+            "components_for_95_percent": int(np.searchsorted(share, 0.95) + 1)}
+
+
+def _figure(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return ", ".join(_figure(v) for v in value)
+    return str(value)
+
+
 # ------------------------------------------------------------------------------------------------------ analyze
 
 

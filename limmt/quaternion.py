@@ -35,3 +35,22 @@ def normalize_continuous(q: np.ndarray) -> np.ndarray:
     flips = np.einsum("ij,ij->i", unit[1:], unit[:-1]) < 0
     sign = np.concatenate([[1.0], np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)])
     return unit * sign[:, None].astype(unit.dtype)
+
+
+def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(..., 4) Hamilton products ``a ⊗ b``."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+
+
+def conjugate(q: np.ndarray) -> np.ndarray:
+    """(..., 4) inverse rotations of unit quaternions."""
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def yaw(q: np.ndarray) -> np.ndarray:
+    """(...,) heading angle, rad: the rotation about the world z-axis of the body's x-axis."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

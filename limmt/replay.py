@@ -18,6 +18,7 @@ import numpy as np
 
 from limmt.robot import RobotSpec, load_robot
 from limmt.robot_model import load_mujoco
+from limmt.timeseries import finite_differences
 
 FLOOR_GEOM = "floor"
 
@@ -76,17 +77,6 @@ class Replay:
     def lowest_sole(self) -> np.ndarray:
         """(T,) height of the lowest sole point over all feet."""
         return self.sole_height.min(axis=1)
-
-
-def finite_differences(values: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
-    """First and second time derivatives of a (T, n) track sampled at ``fps`` (np.gradient: central differences
-    inside, one-sided at the ends; zeros for a single frame)."""
-    if values.shape[0] < 2:
-        zeros = np.zeros_like(values, dtype=np.float64)
-        return zeros, zeros
-    dt = 1.0 / fps
-    first = np.gradient(values.astype(np.float64), dt, axis=0)
-    return first, np.gradient(first, dt, axis=0)
 
 
 class _FloorGeoms:

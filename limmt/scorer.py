@@ -76,6 +76,4 @@ def make_scorer(settings: BaseModel | dict[str, Any] | None = None, robot: Robot
 
     ``settings`` is the validated block (its ``type`` names the scorer) or a plain mapping of the same shape; both
     give the same configuration, and so the same config hash, as the defaults spelled out."""
-    data = settings.model_dump() if isinstance(settings, BaseModel) else dict(settings or {})
-    scorer = get_registry().get("scorers", data.pop("type", "physics")).obj
-    return scorer(scorer.Config.model_validate(data), robot)
+    return get_registry().build("scorers", settings, "physics", robot)

@@ -43,8 +43,9 @@ import numpy as np
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
 from limmt.formats.producer import Producer
-from limmt.replay import Replay, Replayer, finite_differences
+from limmt.replay import Replay, Replayer
 from limmt.robot import ROOT_DIM, RobotSpec, load_robot
+from limmt.timeseries import finite_differences
 
 VERSION = "2"
 """Bump when the same seed would give other clips."""

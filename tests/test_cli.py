@@ -241,3 +241,21 @@ def test_score_runs_on_the_executor_a_spec_names(tmp_path):
                         f"score: {{type: physics}}\n")
         summary = json.loads(run("score", store, "--config", spec, "--json").stdout)
     assert summary["run"]["scored"] == 8 and summary["run"]["workers"] == 1
+
+
+def test_embed_trains_then_reuses_and_prints_a_summary(tmp_path):
+    store = synthetic_store(tmp_path, clips=20)
+    result = run("embed", store)
+    assert result.exit_code == 2 and "run `limmt score" in result.stderr  # Stage I first
+    run("score", store, "--workers", 1)
+    config = tmp_path / "embed.yaml"
+    config.write_text("embed: {type: pae, epochs: 1, rate_hz: 10, window_s: 2, kernel_s: 1, channels: 4}\n")
+    result = run("embed", store, "--config", config)
+    assert result.exit_code == 0, result.output
+    assert "Embedded 20 clips into embeddings/pae" in result.stderr and "final loss" in result.stdout
+    summary = json.loads(run("embed", store, "--config", config, "--json").stdout)
+    assert summary["run"]["trained"] is False and summary["embedding"]["dimension"] == 8
+    assert summary["run"]["trained_on"] == int(Corpus.open(store).read_column("scores/physics/keep").sum())
+    model = tmp_path / "mine.pt"
+    assert json.loads(run("embed", store, "--config", config, "--checkpoint", model, "--json").stdout)["run"]["trained"]
+    assert model.exists()

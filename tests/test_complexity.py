@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from limmt.complexity import motion_complexity
-from limmt.replay import finite_differences
+from limmt.timeseries import finite_differences
 
 
 def test_constant_speed_has_no_acceleration_term():

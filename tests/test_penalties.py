@@ -14,11 +14,11 @@ from limmt.plugins.builtin.penalties import (
     Penetration,
     SelfCollision,
     VelocityViolation,
-    resample,
 )
 from limmt.plugins.manager import build_plugin_manager
 from limmt.replay import Replayer
 from limmt.synthetic import Synthesizer
+from limmt.timeseries import resample
 
 from .poses import ROBOT, cross_forearms, joint_column, standing
 
@@ -154,13 +154,3 @@ def test_jerk_of_noise_does_not_depend_on_the_recording_rate(replayer):
     assert jerk_120 == pytest.approx(jerk_30, rel=1e-6)
     # White noise of σ: the third difference has standard deviation √20·σ, mean magnitude √(2/π)·√20·σ.
     assert jerk_30 * 100 == pytest.approx(np.sqrt(2 / np.pi) * np.sqrt(20) * 0.01 * 30.0**3, rel=0.05)
-
-
-def test_resample_is_exact_on_cubics():
-    t = np.arange(11) / 10.0  # 11 frames at 10 fps
-    track = np.stack([1 - 2 * t + t**3, 0.5 * t**2], axis=1)
-    out = resample(track, 10.0, 7.0)
-    t_out = np.arange(8) / 7.0
-    np.testing.assert_allclose(out, np.stack([1 - 2 * t_out + t_out**3, 0.5 * t_out**2], axis=1), atol=1e-12)
-    assert resample(track, 10.0, 10.0) is track
-    np.testing.assert_allclose(resample(track[:3], 10.0, 20.0)[1], (track[0] + track[1]) / 2)  # short: linear

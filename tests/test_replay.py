@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from limmt.formats.unitree_csv import UnitreeCsv
-from limmt.replay import Replayer, finite_differences
+from limmt.replay import Replayer
 from limmt.robot_model import load_mujoco
 
 from .poses import ROBOT, cross_forearms, joint_column, standing
@@ -52,16 +52,6 @@ def test_crossed_forearms_are_a_self_contact_and_open_arms_are_not(replayer):
     for side, sign in (("left", 1), ("right", -1)):
         opened[:, joint_column(f"{side}_shoulder_roll_joint")] = 0.5 * sign
     assert replayer.replay(opened, 30).self_contacts.shape[0] == 0
-
-
-def test_finite_differences_of_a_sine():
-    fps = 100.0
-    t = np.arange(400)[:, None] / fps
-    omega = 2 * np.pi * 1.5
-    vel, acc = finite_differences(np.sin(omega * t), fps)
-    inner = slice(5, -5)
-    np.testing.assert_allclose(vel[inner], omega * np.cos(omega * t[inner]), atol=0.01 * omega)
-    np.testing.assert_allclose(acc[inner], -omega**2 * np.sin(omega * t[inner]), atol=0.02 * omega**2)
 
 
 def test_unitrees_lafan1_retargets_stand_on_the_floor(shared_data, replayer):

@@ -164,8 +164,8 @@ def test_missing_type_lists_the_choices(registry: Registry, tmp_path: Path) -> N
 
 
 def test_stage_of_a_kind_with_no_components(registry: Registry, tmp_path: Path) -> None:
-    found = problems("corpus: {store: s}\nembed: {type: pae}\n", registry, tmp_path)
-    assert found == [(2, 1, "no embedders are registered; install a plugin that provides one")]
+    found = problems("corpus: {store: s}\ntrack: {type: mjlab}\n", registry, tmp_path)
+    assert found == [(2, 1, "no trackers are registered; install a plugin that provides one")]
 
 
 def test_duplicate_key_is_reported_with_the_other_problems(registry: Registry, tmp_path: Path) -> None:
@@ -228,7 +228,7 @@ def test_json_schema_follows_the_registry(registry: Registry) -> None:
     assert fake["properties"]["threshold"] == {"default": 90, "title": "Threshold", "type": "number"}
     assert fake["additionalProperties"] is False
     assert {d["properties"]["type"]["const"] for d in configs.values()} >= {"fake", "plain", "wfps", "files", "local"}
-    assert schema["properties"]["embed"]["anyOf"][0] == {"not": {}}
+    assert schema["properties"]["track"]["anyOf"][0] == {"not": {}}  # no tracker is registered yet
     assert schema["required"] == ["corpus"]
 
 

@@ -64,3 +64,12 @@ class Registry:
 
     def has(self, kind: str, name: str) -> bool:
         return name in self._by_kind[kind]
+
+    def build(self, kind: str, settings: Any, default: str, *args: Any) -> Any:
+        """An instance of the component a spec block names, configured by it: ``settings`` is the validated block
+        (a pydantic model whose ``type`` names the component), a plain mapping of the same shape, or None for
+        ``default`` with its defaults. Both forms give the same configuration, so the same config hash, as the
+        defaults spelled out. ``args`` go to the component after its config (e.g. the robot)."""
+        data = settings.model_dump() if hasattr(settings, "model_dump") else dict(settings or {})
+        component = self.get(kind, data.pop("type", default)).obj
+        return component(component.Config.model_validate(data), *args)

@@ -17,6 +17,7 @@ from limmt.penalties import PenaltyTerm, TermConfig
 from limmt.plugins.hookspecs import Register
 from limmt.replay import Replay
 from limmt.robot import RobotSpec
+from limmt.timeseries import resample
 
 
 class FloatingConfig(TermConfig):
@@ -171,29 +172,6 @@ class Jerk(PenaltyTerm):
         if joints.shape[0] < 4:
             return 0.0
         return float(np.abs(np.diff(joints, 3, axis=0)).mean() * rate**3 / 100.0)
-
-
-def resample(track: np.ndarray, fps: float, rate: float) -> np.ndarray:
-    """A (T, n) track sampled at ``fps``, interpolated at ``rate`` from its first frame to its last (the track itself
-    when the rates agree).
-
-    Four-point Lagrange interpolation, exact for polynomials up to the third degree, so resampling leaves the jerk of
-    a cubic trajectory as it was; linear interpolation for tracks of fewer than four frames.
-    """
-    frames = track.shape[0]
-    if rate == fps or frames < 2:
-        return track
-    position = np.arange(0.0, (frames - 1) / fps + 1e-9, 1.0 / rate) * fps  # fractional frame indices
-    if frames < 4:
-        before = np.minimum(position.astype(np.int64), frames - 2)
-        share = (position - before)[:, None]
-        return track[before] * (1.0 - share) + track[before + 1] * share
-    # Neighbours i-1 .. i+2 of each position, shifted inward at the ends (the weights then extrapolate, still exactly).
-    first = np.clip(position.astype(np.int64), 1, frames - 3) - 1
-    u = (position - first - 1.0)[:, None]
-    weights = (-u * (u - 1) * (u - 2) / 6, (u + 1) * (u - 1) * (u - 2) / 2, -(u + 1) * u * (u - 2) / 2,
-               (u + 1) * u * (u - 1) / 6)
-    return sum(w * track[first + k] for k, w in enumerate(weights))
 
 
 @limmt.hookimpl
