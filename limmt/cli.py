@@ -405,9 +405,10 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
 
 
 def _embedding_statistics(values: np.ndarray) -> dict[str, Any]:
-    """What to know of an (N, D) embedding at a glance: its size, spread, and how many directions carry 95 % of
-    its variance (the d_eff of the paper's adaptive ratio)."""
-    centred = values - values.mean(axis=0)
+    """What to know of an (N, D) embedding at a glance: its size, spread, and how many principal directions carry
+    95 % of its variance once each dimension is standardised (amplitudes are in latent units, frequencies in Hz)."""
+    spread = values.std(axis=0)
+    centred = (values - values.mean(axis=0)) / np.where(spread > 1e-12, spread, 1.0)
     variance = np.linalg.svd(centred, compute_uv=False) ** 2 if len(values) > 1 else np.zeros(1)
     share = np.cumsum(variance) / variance.sum() if variance.sum() > 0 else np.ones(1)
     return {"clips": int(values.shape[0]), "dimension": int(values.shape[1]),

@@ -8,6 +8,13 @@ of a window is its (A, F), 2k numbers.
 
 ``train_pae`` fits a model to (N, C, T) windows of raw features; the ``TrainedPAE`` it returns encodes windows and
 saves itself to one checkpoint file, which ``TrainedPAE.load`` reads back.
+
+Where this departs from the reference (AI4Animation's PAE.py), and why: the features are standardised over the
+training set (the reference takes them as they come); there is no LayerNorm over time, which erases each window's
+scale, so A could not carry a motion's intensity; the convolutions hold the edge frames rather than pad with
+zeros, whose jumps pull F off; kernels span 2 s by default rather than the whole window, for half the cost on a
+CPU with the frequencies learnt as well; FFT bin j maps to its true frequency (see :func:`fft_parameters`); and
+a curve flat up to float roundoff gets F = 0, not noise.
 """
 
 from __future__ import annotations
@@ -39,15 +46,18 @@ ENCODE_BATCH = 1024
 STATS_CHUNK = 4096
 """Windows per chunk when fitting the normalisation, so no float64 copy of the whole training set is made."""
 POWER_EPS = 1e-12
-"""Floor of a latent channel's spectral power (latent units²) in the divisions, so a flat channel gives F = 0."""
+"""Latent units²: a latent curve with no more spectral power (DC left out) is flat, with A = F = 0."""
+ROUNDOFF_UNITS = 100
+"""A latent curve whose power is within this many float epsilons of its DC term (in amplitude) is flat too."""
 
 
 class PAEConfig(BaseModel):
     """Settings of the Periodic Autoencoder and its training.
 
-    The window and k are the paper's; the optimiser, learning rate, weight decay and restart schedule are the
-    DeepPhase reference's. The rate, kernel, width, epochs and batch size are sized so that 11,000 windows of
-    64 features train in about three minutes on two CPU cores while the frequencies are still learnt.
+    The window and k are the paper's; the optimiser, weight decay and restart schedule are the DeepPhase
+    reference's. The rate, kernel, width, epochs and batch size are sized so that 11,000 windows of
+    64 features train within three minutes on two CPU cores (measured: 112 s, about 11 s an epoch; 20 s an epoch
+    with whole-window kernels) while the frequencies are still learnt.
     """
 
     model_config = ConfigDict(extra="forbid")
@@ -55,9 +65,9 @@ class PAEConfig(BaseModel):
     window_s: float = Field(4.0, gt=0, description="s: the span of a window, first frame to last (paper: 4 s)")
     rate_hz: float = Field(
         15.0, gt=0,
-        description="Hz: the frame rate features are resampled to before windowing. window_s·rate_hz must be an "
-                    "even whole number, so a window has an odd T = window_s·rate_hz + 1 frames. 15 Hz resolves "
-                    "motion up to 7.5 Hz (Nyquist) at a quarter of the cost of 30 Hz.")
+        description="Hz: the embedding rate, which features are resampled to before windowing. window_s·rate_hz "
+                    "must be an even whole number, so a window has an odd T = window_s·rate_hz + 1 frames. 15 Hz "
+                    "resolves motion up to 7.5 Hz (Nyquist) at a quarter of the cost of 30 Hz.")
     channels: int = Field(8, ge=1, description="k, the latent curves; the embedding has 2k numbers (paper: 8)")
     hidden: int | None = Field(
         None, ge=1,
@@ -68,10 +78,20 @@ class PAEConfig(BaseModel):
         description="s: span of every convolution kernel; kernel_s·rate_hz must be an even whole number (odd "
                     "kernels keep the window length). None: the whole window, as in the reference, at about twice "
                     "the cost")
-    stride_s: float = Field(0.5, gt=0, description="s: hop between the starts of consecutive training windows")
-    epochs: int = Field(10, ge=1, description="passes over the training windows")
+    stride_s: float = Field(
+        0.5, gt=0,
+        description="s: hop between the starts of consecutive training windows, for the caller that cuts them; "
+                    "rounded to whole frames (``stride``)")
+    epochs: int = Field(
+        10, ge=1,
+        description="passes over the training windows; best where a cosine cycle ends (10, 30, 70 with the default "
+                    "restarts), so that training stops at a low learning rate")
     batch_size: int = Field(32, ge=1, description="windows per optimiser step")
-    learning_rate: float = Field(1e-4, gt=0, description="AdamW's peak learning rate, at each cosine restart")
+    learning_rate: float = Field(
+        1e-3, gt=0,
+        description="AdamW's peak learning rate, at each cosine restart. The reference's 1e-4 suits its long runs; "
+                    "in 10 epochs 1e-3 halves the loss on the synthetic corpus (0.24 against 0.41) and ranks clips "
+                    "by amplitude at Spearman 0.95 rather than 0.84")
     weight_decay: float = Field(1e-4, ge=0, description="AdamW's decoupled weight decay")
     restart_period: int = Field(10, ge=1, description="epochs of the first cosine annealing cycle")
     restart_mult: int = Field(2, ge=1, description="factor by which each cosine cycle is longer than the one before")
@@ -152,7 +172,8 @@ def fft_parameters(latent: torch.Tensor, window_s: float) -> tuple[torch.Tensor,
     ``F = Σ f_j·|X_j|² / Σ |X_j|²`` in Hz and ``A = 2·sqrt(Σ |X_j|²) / T``; ``B = Re(X_0) / T`` is the mean. Bin j
     is ``f_j = j / (T·dt)`` Hz with the frame period ``dt = window_s / (T − 1)``: the true frequency of the bin, so
     a sinusoid of amplitude a with a whole number of cycles over the T frames gives exactly A = a and its F.
-    (The reference maps bin j to ``j / window_s``, which is off by T/(T−1).) A flat curve gives A = F = 0.
+    (The reference maps bin j to ``j / window_s``, which is off by T/(T−1).) A flat curve, up to float roundoff,
+    gives A = F = 0.
 
     Returns:
         amplitude, frequency (Hz), offset: each (B, k), the dtype of ``latent``.
@@ -164,11 +185,15 @@ def fft_parameters(latent: torch.Tensor, window_s: float) -> tuple[torch.Tensor,
     frequencies = torch.arange(1, bins.shape[-1] + 1, dtype=latent.dtype, device=latent.device) * (
         (frames - 1) / (frames * window_s))
     total = power.sum(dim=-1)
-    safe = total.clamp_min(POWER_EPS)
-    frequency = (power * frequencies).sum(dim=-1) / safe
-    amplitude = torch.where(total > POWER_EPS, 2.0 * safe.sqrt() / frames, torch.zeros_like(total))
-    offset = spectrum[..., 0].real / frames
-    return amplitude, frequency, offset
+    dc = spectrum[..., 0].real
+    # Power within float roundoff of the DC term is no oscillation: a curve that is constant up to roundoff (a
+    # window of a motionless pose) would otherwise get an F that is noise anywhere up to the Nyquist rate.
+    flat = total <= (ROUNDOFF_UNITS * torch.finfo(latent.dtype).eps * dc) ** 2 + POWER_EPS
+    safe = torch.where(flat, torch.ones_like(total), total)  # keeps the unused branch's gradient finite
+    zero = torch.zeros_like(total)
+    frequency = torch.where(flat, zero, (power * frequencies).sum(dim=-1) / safe)
+    amplitude = torch.where(flat, zero, 2.0 * safe.sqrt() / frames)
+    return amplitude, frequency, dc / frames
 
 
 class HoldConv1d(nn.Conv1d):
@@ -202,7 +227,7 @@ class PeriodicAutoencoder(nn.Module):
 
     Unlike the reference there is no LayerNorm over time after the first conv of each half: normalising every
     window over its own frames removes its scale, so A could not tell a strong motion from the same motion done
-    gently (in trials, Spearman of A with the true amplitude 0.1-0.2 with it, above 0.9 without). The input
+    gently (in trials, Spearman of ΣA with the true amplitude 0.2-0.3 with it, above 0.9 without). The input
     features are standardised over the training set instead, which keeps the scale of the layers in hand.
     """
 
@@ -300,8 +325,10 @@ class TrainedPAE:
         with torch.inference_mode():
             for start in range(0, len(windows), ENCODE_BATCH):
                 batch = _batch(windows[start:start + ENCODE_BATCH], device)
-                if not torch.isfinite(batch).all():
-                    raise ValueError(f"PAE windows {start}-{start + len(batch) - 1} hold non-finite values")
+                finite = torch.isfinite(batch).flatten(1).all(dim=1)
+                if not finite.all():
+                    first = start + int(torch.nonzero(~finite)[0, 0])
+                    raise ValueError(f"PAE window {first} holds non-finite values")
                 params = self.model.encode((batch - mean) / std)
                 amplitude[start:start + len(batch)] = params.amplitude.cpu().numpy()
                 frequency[start:start + len(batch)] = params.frequency.cpu().numpy()
