@@ -425,6 +425,117 @@ def _figure(value: Any) -> str:
     return str(value)
 
 
+# ------------------------------------------------------------------------------------------------------ select
+
+
+def _ratio(value: str | None) -> float | str | None:
+    if value is None or value == "auto":
+        return value
+    try:
+        return float(value)
+    except ValueError:
+        raise click.BadParameter(f"expected a share in (0, 1] or auto, got {value!r}") from None
+
+
+@cli.command("select")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--sampler", "sampler_name", default="wfps", show_default=True,
+              help="wfps, fps, complexity, random, cluster-wfps, physics-top, all (see `limmt plugins`).")
+@click.option("--ratio", help="Share of the candidates to choose, or auto (Adaptive Ratio Selection); default 0.1.")
+@click.option("--count", type=click.IntRange(min=1), help="How many clips to choose, instead of a ratio.")
+@click.option("--name", "selection", help="The selection to write (default: the sampler's name).")
+@click.option("--embedding", default="pae", show_default=True, help="Use embeddings/<EMBEDDING>.")
+@click.option("--no-filter", is_flag=True, help="Ablation: choose among every valid clip, not only the kept ones.")
+@click.option("--set", "options", multiple=True, metavar="KEY=VALUE",
+              help="A sampler setting, e.g. --set alpha=0.9 or --set seed=3; repeatable.")
+@click.option("--config", "config_file", type=click.Path(path_type=Path),
+              help="Run every selection of a spec's 'select:' block instead (other options are then not used).")
+@json_option
+def select(store: Path, sampler_name: str, ratio: str | None, count: int | None, selection: str | None,
+           embedding: str, no_filter: bool, options: tuple[str, ...], config_file: Path | None, json_: bool) -> None:
+    """Choose a subset of the kept clips (Stage III) and write it as selections/<NAME>.
+
+    Prints how many clips were chosen, by source and by behaviour label when the store has one, and their
+    complexity and S_phy next to those of all candidates."""
+    import yaml
+
+    from limmt.formats.corpus import Corpus
+    from limmt.sampler import make_sampler, select_clips
+    from limmt.spec import load_stage
+
+    corpus = Corpus.open(store, writable=True)
+    if config_file:
+        plans = {name: make_sampler(block) for name, block in load_stage(config_file, "select").items()}
+    else:
+        settings = {"type": sampler_name, "embedding": embedding, "physics_filter": not no_filter}
+        settings.update({"ratio": _ratio(ratio)} if ratio is not None else {})
+        settings.update({"count": count} if count is not None else {})
+        for option in options:
+            key, _, value = option.partition("=")
+            if not value:
+                raise click.BadParameter(f"expected KEY=VALUE, got {option!r}", param_hint="--set")
+            settings[key] = yaml.safe_load(value)
+        try:
+            plans = {selection or sampler_name: make_sampler(settings)}
+        except ValueError as error:  # the settings' own validation: one line, as for a spec
+            raise LimmtError(f"sampler {sampler_name!r}: {error}") from None
+    reports = {}
+    for name, sampler in plans.items():
+        run = select_clips(corpus, sampler, name)
+        reports[name] = _selection_report(corpus, run)
+    if json_:
+        print_json(reports)
+        return
+    for report in reports.values():
+        _print_selection(report)
+
+
+def _selection_report(corpus: Any, run: Any) -> dict[str, Any]:
+    """The counts and distributions ``limmt select`` prints for one selection."""
+    from collections import Counter
+
+    from limmt.sampler import COMPLEXITY, S_PHY
+
+    columns = {info.path for info in corpus.columns()}
+    candidates = run.candidates
+    report: dict[str, Any] = {"selection": run.name, "sampler": run.sampler, "candidates": int(candidates.size),
+                              "chosen": int(run.clips.size), "ars": dataclasses.asdict(run.ars) if run.ars else None}
+    groups = {"source": corpus.clip_column("source")}
+    if "labels/behaviour" in columns:
+        groups["behaviour"] = corpus.read_column("labels/behaviour")
+    for label, values in groups.items():
+        chosen, pool = Counter(values[run.clips].tolist()), Counter(values[candidates].tolist())
+        report[f"by_{label}"] = {key: {"chosen": chosen.get(key, 0), "candidates": pool[key]} for key in sorted(pool)}
+    for label, path in (("complexity", COMPLEXITY), ("s_phy", S_PHY)):
+        values = corpus.read_column(path)
+        report[label] = {group: dict(zip(("p10", "p50", "p90"), map(float, np.percentile(values[rows], [10, 50, 90]))))
+                         for group, rows in (("chosen", run.clips), ("candidates", candidates))}
+    return report
+
+
+def _print_selection(report: dict[str, Any]) -> None:
+    ars = report["ars"]
+    sized = (f" (ARS: d_eff {ars['d_eff']}/{ars['dimension']}, EDR {ars['edr']:.2f}, ratio {ars['ratio']:.3f})"
+             if ars else "")
+    err.print(f"selections/{report['selection']}: {report['chosen']:,} of {report['candidates']:,} candidates by "
+              f"{report['sampler']}{sized}", highlight=False)
+    for key in [k for k in report if k.startswith("by_")]:
+        table = Table(title=key.replace("_", " "), title_justify="left")
+        for header in ("", "chosen", "candidates", "share chosen"):
+            table.add_column(header, justify="left" if not header else "right")
+        for value, row in report[key].items():
+            table.add_row(str(value), f"{row['chosen']:,}", f"{row['candidates']:,}",
+                          f"{row['chosen'] / row['candidates']:.1%}")
+        out.print(table)
+    table = Table(title="chosen vs candidates", title_justify="left")
+    for header in ("", "p10", "p50", "p90"):
+        table.add_column(header, justify="left" if not header else "right")
+    for label in ("complexity", "s_phy"):
+        for group in ("chosen", "candidates"):
+            table.add_row(f"{label} ({group})", *(f"{v:.4g}" for v in report[label][group].values()))
+    out.print(table)
+
+
 # ------------------------------------------------------------------------------------------------------ analyze
 
 
@@ -438,6 +549,30 @@ def _role(value: str) -> tuple[str, str]:
     if not role:
         raise click.BadParameter(f"expected TERM=ROLE, e.g. jerk=friendly; got {value!r}")
     return term, role
+
+
+@analyze.command("ars")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--embedding", default="pae", show_default=True, help="Use embeddings/<EMBEDDING>.")
+@click.option("--no-filter", is_flag=True, help="Over every valid clip, not only the kept ones.")
+@json_option
+def analyze_ars(store: Path, embedding: str, no_filter: bool, json_: bool) -> None:
+    """Adaptive Ratio Selection: d_eff (principal components for 95 % of the variance of the candidates'
+    standardised embeddings), EDR = d_eff/D, and the ratio r* = 0.5·EDR² with the count it selects."""
+    from limmt.ars import adaptive_ratio
+    from limmt.formats.corpus import Corpus
+    from limmt.sampler import SamplerConfig, candidates_of
+
+    config = SamplerConfig(embedding=embedding, physics_filter=not no_filter, ratio="auto")
+    candidates = candidates_of(Corpus.open(store), config)
+    result = adaptive_ratio(candidates.embeddings, c=config.ars_c, variance=config.ars_variance, standardize=False)
+    if json_:
+        print_json(dataclasses.asdict(result))
+        return
+    table = Table(show_header=False, box=None)
+    for key, value in dataclasses.asdict(result).items():
+        table.add_row(key, f"{value:.4g}" if isinstance(value, float) else f"{value:,}")
+    out.print(table)
 
 
 @analyze.command("calibrate")

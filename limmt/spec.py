@@ -210,10 +210,11 @@ def load_spec(path: str | Path, registry: Registry | None = None) -> Spec:
 
 
 def load_stage(path: str | Path, stage: str, registry: Registry | None = None, *,
-               required: bool = True) -> BaseModel | None:
-    """The validated ``stage`` block (a key of ``STAGE_KINDS``, e.g. ``score``, or ``executor``) of a YAML file: a
-    whole spec, or a file that holds just that block. Other keys of the file are not checked. A file without the
-    block is an error when ``required``, else gives None.
+               required: bool = True) -> Any:
+    """The validated ``stage`` block (a key of ``STAGE_KINDS``, e.g. ``score``, or ``executor``; for ``select`` a
+    mapping of selection names to sampler blocks) of a YAML file: a whole spec, or a file that holds just that
+    block. Other keys of the file are not checked. A file without the block is an error when ``required``, else
+    gives None.
 
     Raises:
         LimmtError: the file cannot be read.
@@ -229,6 +230,8 @@ def load_stage(path: str | Path, stage: str, registry: Registry | None = None, *
         problems.append((1, 1, f"expected a mapping with a '{stage}' key, e.g. '{stage}: {{type: ...}}'"))
     if not problems:
         stage_type = _EXECUTOR if stage == "executor" else _stage_types(registry or get_registry())[stage]
+        if stage == "select":  # named selections, each with its sampler
+            stage_type = dict[str, stage_type]
         model = create_model(f"{stage}-file", __base__=_Strict, **{stage: (stage_type, ...)})
         try:
             return getattr(model.model_validate({stage: doc.data[stage]}), stage)

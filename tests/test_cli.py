@@ -259,3 +259,36 @@ def test_embed_trains_then_reuses_and_prints_a_summary(tmp_path):
     model = tmp_path / "mine.pt"
     assert json.loads(run("embed", store, "--config", config, "--checkpoint", model, "--json").stdout)["run"]["trained"]
     assert model.exists()
+
+
+def test_select_and_ars(tmp_path):
+    store = synthetic_store(tmp_path, clips=40)
+    result = run("select", store)
+    assert result.exit_code == 2 and "run `limmt score" in result.stderr
+    run("score", store, "--workers", 1)
+    assert "run `limmt embed" in run("select", store).stderr
+    run("embed", store, "--config", _stats_config(tmp_path))
+    result = run("select", store, "--embedding", "stats", "--count", 5, "--name", "five")
+    assert result.exit_code == 0, result.output
+    assert "selections/five: 5 of" in result.stderr and "by behaviour" in result.stdout
+    assert len(Corpus.open(store).read_selection("five")) == 5
+    report = json.loads(run("select", store, "--embedding", "stats", "--sampler", "random", "--set", "seed=2",
+                            "--ratio", "0.5", "--json").stdout)["random"]
+    assert report["chosen"] == round(0.5 * report["candidates"])
+    assert sum(row["chosen"] for row in report["by_behaviour"].values()) == report["chosen"]
+    assert run("select", store, "--embedding", "stats", "--set", "alpha=2").exit_code == 2
+    ars = json.loads(run("analyze", "ars", store, "--embedding", "stats", "--json").stdout)
+    assert ars["dimension"] == 16 and 1 <= ars["d_eff"] <= 16 and ars["ratio"] == pytest.approx(0.5 * ars["edr"] ** 2)
+    auto = json.loads(run("select", store, "--embedding", "stats", "--ratio", "auto", "--json").stdout)["wfps"]
+    assert auto["chosen"] == ars["count"] and auto["ars"]["d_eff"] == ars["d_eff"]
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(f"corpus: {{store: {store}}}\nselect:\n  a: {{type: fps, embedding: stats, count: 3}}\n"
+                    f"  b: {{type: all, embedding: stats}}\n")
+    both = json.loads(run("select", store, "--config", spec, "--json").stdout)
+    assert both["a"]["chosen"] == 3 and both["b"]["chosen"] == both["b"]["candidates"]
+
+
+def _stats_config(tmp_path):
+    config = tmp_path / "stats.yaml"
+    config.write_text("embed: {type: stats}\n")
+    return config

@@ -26,7 +26,8 @@ from limmt.plugins.registry import KIND_SINGULAR, KINDS, Component, Registry
 ENTRY_POINT_GROUP = "limmt"
 
 DEFAULT_PLUGINS = ("limmt.plugins.builtin.formats", "limmt.plugins.builtin.penalties",
-                   "limmt.plugins.builtin.physics", "limmt.plugins.builtin.embedders")
+                   "limmt.plugins.builtin.physics", "limmt.plugins.builtin.embedders",
+                   "limmt.plugins.builtin.samplers")
 """Modules of the built-in plugins, registered exactly as third-party plugins are."""
 
 

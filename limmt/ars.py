@@ -1,0 +1,55 @@
+"""Adaptive Ratio Selection (paper Appendix "Adaptive Ratio Selection"): a subset ratio from embedding statistics
+alone. ``d_eff`` is the number of principal components explaining ``variance`` (95 %) of the embeddings' variance,
+``EDR = d_eff / D`` and ``r* = c · EDR²`` with c ≈ 0.5."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class AdaptiveRatio:
+    """What ARS found.
+
+    Attributes:
+        n: embeddings it looked at (the candidates).
+        d_eff: principal components explaining the variance share.
+        dimension: D.
+        edr: d_eff / D.
+        ratio: c · EDR².
+        count: the clips that ratio selects, ``round(ratio · n)``, at least 1.
+    """
+
+    n: int
+    d_eff: int
+    dimension: int
+    edr: float
+    ratio: float
+    count: int
+
+
+def effective_dimension(embeddings: np.ndarray, variance: float = 0.95, standardize: bool = True) -> int:
+    """Principal components of an (n, D) embedding needed to explain the share ``variance`` of its variance
+    (1 when it has none). ``standardize`` first gives every dimension unit variance (a PAE's amplitudes are in
+    latent units, its frequencies in Hz)."""
+    values = np.asarray(embeddings, dtype=np.float64)
+    centred = values - values.mean(axis=0)
+    if standardize:
+        spread = centred.std(axis=0)
+        centred = centred / np.where(spread > 1e-12, spread, 1.0)
+    powers = np.linalg.svd(centred, compute_uv=False) ** 2 if len(values) > 1 else np.zeros(1)
+    if powers.sum() <= 0:
+        return 1
+    return int(np.searchsorted(np.cumsum(powers) / powers.sum(), variance - 1e-12) + 1)
+
+
+def adaptive_ratio(embeddings: np.ndarray, *, c: float = 0.5, variance: float = 0.95,
+                   standardize: bool = True) -> AdaptiveRatio:
+    """ARS over (n, D) candidate embeddings."""
+    n, dimension = np.asarray(embeddings).shape
+    d_eff = effective_dimension(embeddings, variance, standardize)
+    edr = d_eff / dimension
+    ratio = min(1.0, c * edr**2)
+    return AdaptiveRatio(n, d_eff, dimension, edr, ratio, max(1, round(ratio * n)))

@@ -1,0 +1,72 @@
+"""Global Weighted FPS (Algorithm 1): cases worked out by hand, properties on random data, and the fast form
+against the direct one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from limmt.wfps import rank_normalize, weighted_fps, weighted_fps_direct
+
+
+def test_a_case_worked_out_on_paper():
+    # Four points on a line at 0, 1, 3 and 10; complexity 4, 1, 2, 3. Anchor: point 0 (most complex).
+    # Step 2: distances to {0} are 1, 3, 10 -> D̂ = 0.1, 0.3, 1; Ĉ (ranks of 1, 2, 3 among 1..4) = 0, 1/3, 2/3;
+    #   α = 0.5: 0.05, 0.317, 0.833 -> point 3 (at 10).
+    # Step 3: nearest distances now 1, 3 (point 2 is 3 from 0, 7 from 10) -> D̂ = 1/3, 1; scores 0.167, 0.667
+    #   -> point 2.
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0], [10.0, 0.0]])
+    complexity = np.array([4.0, 1.0, 2.0, 3.0])
+    assert weighted_fps(points, complexity, 3, alpha=0.5).tolist() == [0, 3, 2]
+    # With the complexity weight dominant (α = 0.1) the least complex point comes last whatever its distance:
+    # step 2 scores 0.1·(0.1, 0.3, 1) + 0.9·(0, 1/3, 2/3) = 0.01, 0.33, 0.7 -> 3; step 3: 0.033, 0.4 -> 2.
+    assert weighted_fps(points, complexity, 4, alpha=0.1).tolist() == [0, 3, 2, 1]
+
+
+def test_a_square_with_a_centre():
+    # Corners of a unit square and its centre; the centre is the most complex. FPS (α = 1) from the centre: all
+    # corners are 0.707 away, a tie that goes to the lowest index (corner 1); then every other corner is still
+    # 0.707 from the centre, nearer than from corner 1, so they tie again and corner 2 follows.
+    points = np.array([[0.5, 0.5], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    complexity = np.array([9.0, 1.0, 1.0, 1.0, 1.0])
+    assert weighted_fps(points, complexity, 3, alpha=1.0).tolist() == [0, 1, 2]
+    # A far point breaks the tie: moved out to (3, 3), corner 4 comes second.
+    points[4] = [3.0, 3.0]
+    assert weighted_fps(points, complexity, 3, alpha=1.0).tolist() == [0, 4, 1]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_properties_on_random_data(seed):
+    rng = np.random.default_rng(seed)
+    points, complexity = rng.normal(size=(400, 16)), rng.gamma(2.0, size=400)
+    chosen = weighted_fps(points, complexity, 40)
+    assert len(set(chosen.tolist())) == 40 and chosen[0] == np.argmax(complexity)
+    np.testing.assert_array_equal(chosen, weighted_fps_direct(points, complexity, 40))
+    # α = 1 is plain FPS from the same anchor: each pick is the farthest from those before it.
+    fps = weighted_fps(points, complexity, 30, alpha=1.0)
+    for step in range(1, 30):
+        nearest = np.linalg.norm(points[:, None] - points[fps[:step]][None], axis=2).min(axis=1)
+        nearest[fps[:step]] = -1
+        assert fps[step] == np.argmax(nearest)
+    # α = 0 is the top-K by complexity.
+    assert weighted_fps(points, complexity, 25, alpha=0.0).tolist() == np.argsort(-complexity, kind="stable")[:25].tolist()
+
+
+def test_identical_embeddings_do_not_divide_by_zero():
+    points = np.ones((10, 4))
+    complexity = np.arange(10.0)
+    chosen = weighted_fps(points, complexity, 10)
+    assert chosen.tolist() == list(range(9, -1, -1))  # distance tells nothing: by complexity, most first
+
+
+def test_rank_normalisation():
+    np.testing.assert_allclose(rank_normalize(np.array([5.0, 1.0, 3.0])), [1.0, 0.0, 0.5])
+    np.testing.assert_allclose(rank_normalize(np.array([2.0, 2.0, 7.0, 1.0])), [0.5, 0.5, 1.0, 0.0])  # ties share
+    assert rank_normalize(np.array([3.0])).tolist() == [1.0] and (rank_normalize(np.zeros(4)) == 1).all()
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match=r"count must lie in \[1, 3\]"):
+        weighted_fps(np.zeros((3, 2)), np.zeros(3), 4)
+    with pytest.raises(ValueError, match="alpha"):
+        weighted_fps(np.zeros((3, 2)), np.zeros(3), 2, alpha=1.5)
