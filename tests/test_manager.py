@@ -36,7 +36,7 @@ def test_broken_plugins_are_reported_and_skipped(site, capsys):
     assert (toy.package, toy.version, toy.plugin) == ("limmt-toy", "1.2", "limmt_toy")
     assert toy.description == "Scores every clip 100."
     assert registry.names("formats")  # the built-ins still work
-    assert registry.names("samplers") == []
+    assert {c.package for c in registry.components("samplers")} == {"limmt"}  # the broken one added none
     errors = capsys.readouterr().err
     assert "plugin 'limmt_broken' (limmt-broken 0.1) failed: ModuleNotFoundError" in errors
     assert "plugin 'limmt_badreg' (limmt-badreg 0.1) failed: RuntimeError: sampler table missing" in errors

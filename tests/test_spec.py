@@ -29,7 +29,7 @@ class PlainScorer:
 
 
 class FakeSampler:
-    name = "wfps"
+    name = "toy-sampler"
 
     class Config(BaseModel, extra="forbid"):
         alpha: float = 0.99
@@ -73,7 +73,7 @@ corpus:
 executor: {type: local, workers: 4}
 score: {type: fake, threshold: 85}
 select:
-  main: {type: wfps, alpha: 0.5}
+  main: {type: toy-sampler, alpha: 0.5}
 export:
   - {type: unitree_csv, out: out/main, selection: main}
 """
@@ -113,7 +113,7 @@ def test_all_problems_reported_at_once_in_file_order(registry: Registry, tmp_pat
           type: fake
           threshold: high
         select:
-          main: {type: wfps, alpha: 0.5, beta: 1}
+          main: {type: toy-sampler, alpha: 0.5, beta: 1}
         export:
           - {type: unitree_csv, out: o, selection: main}
           - {type: unitree_csv}
@@ -122,7 +122,7 @@ def test_all_problems_reported_at_once_in_file_order(registry: Registry, tmp_pat
         (1, 1, "missing required key 'store'"),
         (2, 32, "corpus.source.paths: List should have at least 1 item after validation, not 0"),
         (5, 14, "score.threshold: Input should be a valid number, unable to parse string as a number"),
-        (7, 34, "unknown key 'beta'; valid keys: alpha, type"),
+        (7, 41, "unknown key 'beta'; valid keys: alpha, type"),
         (10, 5, "missing required key 'out'"),
     ]
 
@@ -147,11 +147,12 @@ def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) ->
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
-    found = problems("corpus: {store: s}\nscore:\n  type: physic\nselect:\n  main: {type: fps}\n",
+    found = problems("corpus: {store: s}\nscore:\n  type: physic\nselect:\n  main: {type: fsp}\n",
                      registry, tmp_path)
     assert found == [
         (3, 9, "unknown scorer type 'physic'; choose one of: fake, physics, plain"),
-        (5, 16, "unknown sampler type 'fps'; choose one of: wfps"),
+        (5, 16, "unknown sampler type 'fsp'; choose one of: all, cluster-wfps, complexity, fps, physics-top, random, "
+                "toy-sampler, wfps"),
     ]
 
 
@@ -194,7 +195,7 @@ def test_export_selection_must_name_a_select_key(registry: Registry, tmp_path: P
     found = problems("""\
         corpus: {store: s}
         select:
-          main: {type: wfps}
+          main: {type: toy-sampler}
         export:
           - {type: unitree_csv, out: o, selection: mian}
         """, registry, tmp_path)
@@ -227,7 +228,8 @@ def test_json_schema_follows_the_registry(registry: Registry) -> None:
     fake = next(d for d in configs.values() if d["properties"]["type"]["const"] == "fake")
     assert fake["properties"]["threshold"] == {"default": 90, "title": "Threshold", "type": "number"}
     assert fake["additionalProperties"] is False
-    assert {d["properties"]["type"]["const"] for d in configs.values()} >= {"fake", "plain", "wfps", "files", "local"}
+    assert {d["properties"]["type"]["const"] for d in configs.values()} >= {"fake", "plain", "toy-sampler", "files",
+                                                                         "local"}
     assert schema["properties"]["track"]["anyOf"][0] == {"not": {}}  # no tracker is registered yet
     assert schema["required"] == ["corpus"]
 
