@@ -541,7 +541,7 @@ def _print_selection(report: dict[str, Any]) -> None:
 
 @cli.group(cls=ListingGroup)
 def analyze() -> None:
-    """Study a scored corpus: calibrate the physics weights."""
+    """Study a scored corpus: calibrate the physics weights, estimate the selection ratio."""
 
 
 def _role(value: str) -> tuple[str, str]:
