@@ -49,7 +49,8 @@ def test_properties_on_random_data(seed):
         nearest[fps[:step]] = -1
         assert fps[step] == np.argmax(nearest)
     # α = 0 is the top-K by complexity.
-    assert weighted_fps(points, complexity, 25, alpha=0.0).tolist() == np.argsort(-complexity, kind="stable")[:25].tolist()
+    top = np.argsort(-complexity, kind="stable")[:25]
+    assert weighted_fps(points, complexity, 25, alpha=0.0).tolist() == top.tolist()
 
 
 def test_identical_embeddings_do_not_divide_by_zero():
