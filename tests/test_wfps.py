@@ -71,3 +71,85 @@ def test_bad_arguments():
         weighted_fps(np.zeros((3, 2)), np.zeros(3), 4)
     with pytest.raises(ValueError, match="alpha"):
         weighted_fps(np.zeros((3, 2)), np.zeros(3), 2, alpha=1.5)
+
+
+def _clusters(rng, n, dims, clusters=12):
+    centres = 4.0 * rng.normal(size=(clusters, dims))
+    labels = rng.integers(0, clusters, n)
+    return centres[labels] + rng.normal(size=(n, dims)) * rng.gamma(2.0, 0.2, size=(n, 1))
+
+
+@pytest.mark.parametrize("alpha", [0.99, 1.0, 0.7, 0.3])
+def test_clustered_data_matches_the_direct_form(alpha):
+    # Large enough for every part of the fast form to run: rebuilt floors, stale points checked against their
+    # cell's picks and brought up to date.
+    rng = np.random.default_rng(11)
+    points, complexity = _clusters(rng, 3000, 16), rng.gamma(2.0, size=3000)
+    chosen = weighted_fps(points, complexity, 500, alpha)
+    np.testing.assert_array_equal(chosen, weighted_fps_direct(points, complexity, 500, alpha))
+
+
+def test_the_fast_form_leaves_points_behind_and_brings_them_back():
+    from limmt.wfps import _Selection
+
+    rng = np.random.default_rng(12)
+    points, complexity = rng.normal(size=(4000, 16)), rng.random(4000)
+    selection = _Selection(points, 0.01 * rank_normalize(complexity), 0.99, 800)
+    chosen = selection.run(int(np.argmax(complexity)))
+    assert len(selection.history) > 3  # the floors came down several times
+    assert selection.cell is not None  # stale points were checked against their cells' picks
+    assert (selection.synced < 800).any()  # and some were never brought fully up to date
+    np.testing.assert_array_equal(chosen, weighted_fps_direct(points, complexity, 800))
+
+
+@pytest.mark.parametrize("alpha", [0.99, 0.5, 1.0])
+def test_duplicates_match_the_direct_form_to_the_last_pick(alpha):
+    # 60 distinct points, each repeated: once all are taken every remaining distance is 0 and complexity decides.
+    rng = np.random.default_rng(13)
+    base = _clusters(rng, 60, 8, clusters=5)
+    points = base[rng.integers(0, 60, 900)]
+    complexity = rng.integers(0, 4, 900).astype(float)  # ties in complexity too
+    chosen = weighted_fps(points, complexity, 900, alpha)
+    assert sorted(chosen.tolist()) == list(range(900))
+    np.testing.assert_array_equal(chosen, weighted_fps_direct(points, complexity, 900, alpha))
+
+
+@pytest.mark.parametrize("alpha", [0.99, 0.8, 1.0])
+def test_lattice_ties_go_to_the_lowest_index_as_in_the_direct_form(alpha):
+    # Integer lattice points: distances tie all the time, exactly.
+    rng = np.random.default_rng(14)
+    points = rng.integers(0, 5, size=(2500, 3)).astype(float)
+    complexity = rng.integers(0, 3, 2500).astype(float)
+    chosen = weighted_fps(points, complexity, 700, alpha)
+    np.testing.assert_array_equal(chosen, weighted_fps_direct(points, complexity, 700, alpha))
+
+
+def test_points_far_from_the_origin_and_uneven_axes():
+    rng = np.random.default_rng(15)
+    points = 1e4 + rng.normal(size=(2000, 6)) * np.array([1e-3, 1e-2, 1.0, 10.0, 1e-3, 3.0])
+    complexity = rng.random(2000)
+    np.testing.assert_array_equal(weighted_fps(points, complexity, 400), weighted_fps_direct(points, complexity, 400))
+
+
+def test_layout_and_dtype_do_not_change_the_selection():
+    rng = np.random.default_rng(16)
+    points, complexity = rng.normal(size=(1500, 12)), rng.random(1500)
+    chosen = weighted_fps(points, complexity, 300)
+    np.testing.assert_array_equal(weighted_fps(np.asfortranarray(points), complexity, 300), chosen)
+    np.testing.assert_array_equal(weighted_fps_direct(np.asfortranarray(points), complexity, 300), chosen)
+    single = points.astype(np.float32)
+    np.testing.assert_array_equal(weighted_fps(single, complexity, 300), weighted_fps_direct(single, complexity, 300))
+
+
+def test_small_inputs():
+    assert weighted_fps(np.zeros((1, 3)), np.zeros(1), 1).tolist() == [0]
+    assert weighted_fps(np.array([[0.0], [1.0]]), np.array([0.0, 1.0]), 2).tolist() == [1, 0]
+    points = np.random.default_rng(17).normal(size=(50, 2))
+    np.testing.assert_array_equal(weighted_fps(points, np.ones(50), 50), weighted_fps_direct(points, np.ones(50), 50))
+
+
+def test_non_finite_embeddings_are_refused():
+    points = np.zeros((3, 2))
+    points[1, 1] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        weighted_fps(points, np.zeros(3), 2)
