@@ -407,14 +407,12 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
 def _embedding_statistics(values: np.ndarray) -> dict[str, Any]:
     """What to know of an (N, D) embedding at a glance: its size, spread, and how many principal directions carry
     95 % of its variance once each dimension is standardised (amplitudes are in latent units, frequencies in Hz)."""
-    spread = values.std(axis=0)
-    centred = (values - values.mean(axis=0)) / np.where(spread > 1e-12, spread, 1.0)
-    variance = np.linalg.svd(centred, compute_uv=False) ** 2 if len(values) > 1 else np.zeros(1)
-    share = np.cumsum(variance) / variance.sum() if variance.sum() > 0 else np.ones(1)
+    from limmt.ars import effective_dimension
+
     return {"clips": int(values.shape[0]), "dimension": int(values.shape[1]),
             "std_per_dimension_min": float(values.std(axis=0).min()),
             "std_per_dimension_max": float(values.std(axis=0).max()),
-            "components_for_95_percent": int(np.searchsorted(share, 0.95) + 1)}
+            "components_for_95_percent": effective_dimension(values)}
 
 
 def _figure(value: Any) -> str:
