@@ -110,6 +110,17 @@ def _save_checkpoint(path: Path, producer: Producer, table: _Table) -> None:
     os.replace(temporary, path)  # atomic: a checkpoint on disk is always a whole one
 
 
+def checkpoint_matches(store: Path, scorer: Scorer) -> bool:
+    """Whether ``store`` has a checkpoint that a run of ``scorer`` (same version and config) can resume."""
+    path = checkpoint_path(store, scorer.name)
+    if not path.exists():
+        return False
+    with np.load(path, allow_pickle=False) as saved:
+        meta = json.loads(str(saved["meta"]))
+    return (meta["producer"]["config_hash"], meta["producer"]["version"]) == (scorer.producer.config_hash,
+                                                                            scorer.producer.version)
+
+
 def _load_checkpoint(path: Path, producer: Producer, table: _Table) -> int:
     """Take the rows of a matching checkpoint; returns how many clips it had done."""
     if not path.exists():

@@ -5,18 +5,27 @@ A stage names its component with ``type:``; the stage's other keys are validated
 built-ins' are, and every problem in a file is reported at once, each at its line and column::
 
     corpus:
-      store: runs/demo.zarr
       source: {type: files, paths: [data/*.csv], format: unitree_csv}
     score: {type: physics, threshold: 90}
     select:
       main: {type: wfps, ratio: auto}
     export:
-      - {type: beyondmimic_npz, out: out/main, selection: main}
+      - {type: beyondmimic_npz, selection: main}
+    report: {}
+    sweep:
+      select.main.ratio: [0.03, 0.1]
+
+Paths in a spec are relative to the directory ``limmt apply`` runs in, except export and report outputs, which are
+relative to the run's directory (so each run of a sweep writes its own).
 """
 
 from __future__ import annotations
 
+import copy
 import difflib
+import itertools
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from types import UnionType
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
@@ -27,6 +36,7 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     ValidationError,
     ValidationInfo,
     WithJsonSchema,
@@ -65,19 +75,34 @@ class FilesSource(_Strict):
     strict: bool = Field(default=False, description="fail on the first unreadable file instead of skipping it")
 
 
+class SyntheticSource(_Strict):
+    """Generate the built-in synthetic G1 corpus (``limmt corpus synth``): behaviours with labelled artifacts."""
+
+    type: Literal["synthetic"]
+    clips: int = Field(ge=1, description="how many clips to make")
+    seed: int = 0
+    fps: float = Field(default=30.0, ge=1.0)
+    artifact_share: float = Field(default=0.3, ge=0.0, le=1.0, description="share of clips with one artifact")
+
+
 class CorpusSection(_Strict):
     """The corpus store every stage reads and writes, and where its clips come from."""
 
-    store: Path
-    source: FilesSource | None = None
+    store: Path | None = Field(default=None, description="default: corpus.zarr in the run directory")
+    source: FilesSource | SyntheticSource | None = None
 
 
 class Export(_Strict):
-    """Write a selection (all kept clips when ``selection`` is not given) to ``out`` in format ``type``."""
+    """Write a selection (all kept clips when ``selection`` is not given) to ``out`` (relative to the run
+    directory; default ``exports/<selection>-<type>``) in format ``type``; the format's write options come beside."""
 
     type: str
-    out: Path
+    out: Path | None = None
     selection: str | None = None
+
+    @property
+    def folder(self) -> Path:
+        return self.out or Path("exports") / f"{self.selection or 'kept'}-{self.type}"
 
     @field_validator("selection")
     @classmethod
@@ -90,16 +115,54 @@ class Export(_Strict):
         return value
 
 
+@dataclass(frozen=True)
+class SweepPoint:
+    """One run of a sweep: its sub-directory name (e.g. ``ratio=0.03``), the swept values and its validated spec."""
+
+    label: str
+    values: dict[str, Any]
+    spec: Spec
+
+
+class ReportSection(_Strict):
+    """Write the HTML report (and its JSON summary beside it) into the run directory."""
+
+    out: Path = Path("report.html")
+    title: str | None = None
+
+
 class Spec(_Strict):
     """A validated spec. ``spec_model`` subclasses it per registry; stage fields then hold component configs."""
 
+    run_dir: Path | None = Field(default=None, description="where the run's outputs go; default runs/<spec name>")
     corpus: CorpusSection
     executor: LocalExecutorSpec | DaskExecutorSpec | None = None
     score: BaseModel | None = None
     embed: BaseModel | None = None
     select: dict[str, BaseModel] | None = None
     export: list[Export] | None = None
+    report: ReportSection | None = None
     track: BaseModel | None = None
+    sweep: dict[str, list[Any]] | None = Field(
+        default=None, description="dotted spec paths to lists of values, e.g. {select.main.ratio: [0.03, 0.1]}: one "
+                                  "run per combination, each in its own sub-directory, sharing unaffected stages")
+
+    _points: list[SweepPoint] = PrivateAttr(default_factory=list)
+
+    @property
+    def sweep_points(self) -> list[SweepPoint]:
+        """The runs the ``sweep`` block expands to, in order (empty without a sweep)."""
+        return self._points
+
+    @field_validator("sweep")
+    @classmethod
+    def _sweep_lists(cls, value: dict[str, list[Any]] | None) -> dict[str, list[Any]] | None:
+        for key, values in (value or {}).items():
+            if not values:
+                raise _error(f"sweep {key!r} has no values; give a list of at least one")
+            if key.split(".")[0] in ("sweep", "run_dir"):
+                raise _error(f"sweep {key!r}: the sweep and run_dir cannot be swept")
+        return value
 
 
 def _error(message: str, kind: str = _OWN) -> PydanticCustomError:
@@ -124,8 +187,9 @@ def _choice(what: str, plural: str, names: list[str], also: tuple[str, ...] = ()
     return Annotated[str, AfterValidator(check), WithJsonSchema(schema)]
 
 
-def _tagged(what: str, plural: str, models: dict[str, type[BaseModel]]) -> Any:
-    """A mapping whose ``type:`` picks the model that validates it, with messages that name ``what``."""
+def _tagged(what: str, plural: str, models: dict[str, type[BaseModel]], label: str | None = None) -> Any:
+    """A mapping whose ``type:`` picks the model that validates it, with messages that name ``what`` (an unknown
+    type is an unknown ``label``, default "<what> type")."""
     choices = ", ".join(sorted(models))
 
     def check(value: Any) -> Any:
@@ -137,7 +201,7 @@ def _tagged(what: str, plural: str, models: dict[str, type[BaseModel]]) -> Any:
         if "type" not in value:
             raise _error(f"missing key 'type' naming the {what}; choose one of: {choices}")
         if not isinstance(value["type"], str) or value["type"] not in models:
-            raise _error(str(UnknownChoiceError(f"{what} type", value["type"], models)), _OWN_AT_TYPE)
+            raise _error(str(UnknownChoiceError(label or f"{what} type", value["type"], models)), _OWN_AT_TYPE)
         return value
 
     if not models:
@@ -158,6 +222,12 @@ def _config_model(component: Component) -> type[BaseModel]:
 _EXECUTOR = _tagged("executor", "executors", {"local": LocalExecutorSpec, "dask": DaskExecutorSpec})
 
 
+def _export_model(fmt: Any) -> type[BaseModel]:
+    """An export entry for format ``fmt``: ``Export``'s keys plus the format's write options."""
+    options = getattr(fmt, "WriteOptions", None) or _Strict
+    return create_model(f"export.{fmt.name}", __base__=(Export, options), type=(Literal[fmt.name], ...))
+
+
 def _stage_types(registry: Registry) -> dict[str, Any]:
     """Per stage key, the type that validates its mapping (picked by ``type:`` among the registered components)."""
     return {key: _tagged(KIND_SINGULAR[kind], kind, {c.name: _config_model(c) for c in registry.components(kind)})
@@ -173,9 +243,11 @@ def spec_model(registry: Registry | None = None) -> type[Spec]:
     sampler = stages["select"]
     files = create_model("FilesSource", __base__=FilesSource,
                          format=(_choice("format", "formats", formats, ("auto",)), "auto"))
+    sources = {"files": files, "synthetic": SyntheticSource}
     corpus = create_model("CorpusSection", __base__=CorpusSection,
-                          source=(_tagged("source", "sources", {"files": files}) | None, None))
-    export = create_model("Export", __base__=Export, type=(_choice("format", "formats", formats), ...))
+                          source=(_tagged("source", "sources", sources) | None, None))
+    writers = {c.name: _export_model(c.obj) for c in registry.components("formats") if c.obj.can_write}
+    export = _tagged("export", "formats with a writer", writers, label="format")
     return create_model(
         "Spec", __base__=Spec, corpus=(corpus, ...),
         executor=(_EXECUTOR | None, None),
@@ -258,9 +330,72 @@ def parse_spec(text: str, path: str | Path = "<spec>", registry: Registry | None
         except ValidationError as error:
             problems += [_locate(model, doc, e) for e in error.errors()]
         else:
+            if spec.sweep:
+                spec._points, sweep_problems = _expand_sweep(model, doc, spec.sweep)
+                problems += sweep_problems
             if not problems:
                 return spec
     raise SpecError(path, sorted(set(problems)))
+
+
+def _set_at(data: Any, key: str, value: Any) -> str | None:
+    """Set the dotted ``key`` of ``data`` to ``value`` in place; the reason when the path does not lead anywhere."""
+    parts = key.split(".")
+    node = data
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                return f"{'.'.join(parts[:depth]) or 'the spec'} is a list of {len(node)}; {part!r} is not an index"
+            if last:
+                node[int(part)] = value
+            node = node[int(part)]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            elif not isinstance(node.get(part), dict | list):
+                return f"the spec has no mapping at {'.'.join(parts[: depth + 1])!r}"
+            node = node.get(part)
+        else:
+            return f"{'.'.join(parts[:depth])!r} is not a mapping"
+    return None
+
+
+def _label(values: dict[str, Any]) -> str:
+    """A directory name for one sweep point: ``leaf=value`` per swept key (the whole key where leaves clash)."""
+    leaves = [key.split(".")[-1] for key in values]
+    parts = [f"{leaf if leaves.count(leaf) == 1 else key}={value}"
+             for leaf, (key, value) in zip(leaves, values.items(), strict=True)]
+    return re.sub(r"[^A-Za-z0-9._=,+-]", "_", ",".join(parts))
+
+
+def _expand_sweep(model: type[Spec], doc: yamlpos.Document,
+                  sweep: dict[str, list[Any]]) -> tuple[list[SweepPoint], list[yamlpos.Problem]]:
+    """Every combination of the swept values, each validated as a spec; problems are reported at the sweep key."""
+    points, problems = [], []
+    base = {key: value for key, value in doc.data.items() if key != "sweep"}
+    for combination in itertools.product(*sweep.values()):
+        values = dict(zip(sweep, combination, strict=True))
+        data = copy.deepcopy(base)
+        failed = False
+        for key, value in values.items():
+            if (reason := _set_at(data, key, value)) is not None:
+                problems.append((*doc.keys[("sweep", key)], f"sweep {key!r}: {reason}"))
+                failed = True
+        if failed:
+            continue
+        select = data.get("select")
+        try:
+            spec = model.model_validate(data, context={"selections": list(select) if isinstance(select, dict)
+                                                       else []})
+        except ValidationError as error:
+            for e in error.errors():
+                where = ".".join(map(str, e["loc"]))
+                key = next((k for k in values if where.startswith(k) or k.startswith(where)), next(iter(values)))
+                problems.append((*doc.keys[("sweep", key)], f"sweep {_label(values)}: {where}: {e['msg']}"))
+        else:
+            points.append(SweepPoint(_label(values), values, spec))
+    return points, problems
 
 
 def _locate(model: type[BaseModel], doc: yamlpos.Document, error: Any) -> yamlpos.Problem:

@@ -116,14 +116,13 @@ def test_all_problems_reported_at_once_in_file_order(registry: Registry, tmp_pat
           main: {type: toy-sampler, alpha: 0.5, beta: 1}
         export:
           - {type: unitree_csv, out: o, selection: main}
-          - {type: unitree_csv}
+          - {type: unitree_csv, selection: [main]}
         """, registry, tmp_path)
     assert found == [
-        (1, 1, "missing required key 'store'"),
         (2, 32, "corpus.source.paths: List should have at least 1 item after validation, not 0"),
         (5, 14, "score.threshold: Input should be a valid number, unable to parse string as a number"),
         (7, 41, "unknown key 'beta'; valid keys: alpha, type"),
-        (10, 5, "missing required key 'out'"),
+        (10, 36, "export[1].selection: Input should be a valid string"),
     ]
 
 
@@ -137,13 +136,12 @@ def test_error_message_names_file_line_and_column(registry: Registry, tmp_path: 
 def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) -> None:
     found = problems("corpus:\n  stor: s\nscore: {type: fake, treshold: 80}\n", registry, tmp_path)
     assert found == [
-        (1, 1, "missing required key 'store'"),
         (2, 3, "unknown key 'stor' (did you mean 'store'?); valid keys: store, source"),
         (3, 21, "unknown key 'treshold' (did you mean 'threshold'?); valid keys: threshold, type"),
     ]
     top = problems("corpus: {store: s}\nscroe: {type: fake}\n", registry, tmp_path)
     assert top[0][:2] == (2, 1)
-    assert top[0][2].startswith("unknown key 'scroe' (did you mean 'score'?); valid keys: corpus, executor, score")
+    assert top[0][2].startswith("unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, score")
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:

@@ -152,6 +152,34 @@ class Corpus:
         return cls(path, root)
 
     @classmethod
+    def create_view(cls, path: str | Path, base: Corpus, *, provenance: dict[str, Any] | None = None) -> Corpus:
+        """A new store at ``path`` that shares ``base``'s frames and clip rows (links, not copies) and starts with
+        copies of its derived columns but no selections: what each run of a sweep writes its own columns into.
+
+        A view takes no clips (its frames are ``base``'s); ``view_of`` in its attributes names ``base``.
+        """
+        path = Path(path)
+        if path.exists():
+            raise CorpusError(f"{path} already exists; remove it to make a new view of {base.path}")
+        path.mkdir(parents=True)
+        for group in ("frames", "clips"):
+            (path / group).symlink_to((Path(base.path) / group).resolve(), target_is_directory=True)
+        attrs = {**base.attrs, "columns": {}, "selections": {}, "view_of": str(Path(base.path).resolve()),
+                 "provenance": [*base.provenance, _provenance_record("view", {"of": str(base.path),
+                                                                              **(provenance or {})})]}
+        root = zarr.open_group(path, mode="a", zarr_format=3)
+        root.attrs.put(attrs)
+        view = cls(path, root)
+        by_producer: dict[str, tuple[Producer, dict[str, np.ndarray]]] = {}
+        for info in base.columns():
+            producer = Producer(**{key: info.producer[key] for key in ("name", "version", "config")})
+            by_producer.setdefault(producer.config_hash + producer.name, (producer, {}))[1][info.path] = (
+                base.read_column(info.path))
+        for producer, columns in by_producer.values():
+            view.write_columns(columns, producer)
+        return view
+
+    @classmethod
     def open_or_create(cls, path: str | Path, robot: RobotSpec, **kwargs: Any) -> Corpus:
         """Open ``path`` for writing if it exists (checking it is for ``robot``), else create it."""
         if Path(path).exists():
@@ -329,6 +357,9 @@ class Corpus:
     def writer(self, *, provenance: dict[str, Any] | None = None) -> CorpusWriter:
         """A writer that appends clips; holds the store's lock until closed. Use as a context manager."""
         self._require_writable()
+        if "view_of" in self._attrs:
+            raise CorpusError(f"{self.path} is a view of {self._attrs['view_of']} and shares its frames; add clips to "
+                              f"that store instead")
         return CorpusWriter(self, provenance)
 
     def hold(self) -> WriterLock:

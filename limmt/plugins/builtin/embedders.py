@@ -7,7 +7,7 @@ import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -18,9 +18,12 @@ from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
 from limmt.motion_features import feature_count, frames_at, motion_features, window_count, window_starts, windows
-from limmt.pae import PAEConfig, TrainedPAE, train_pae
+from limmt.pae_config import PAEConfig
 from limmt.plugins.hookspecs import Register
 from limmt.robot import ROOT_DIM
+
+if TYPE_CHECKING:  # the network (and torch) is imported when a model is fitted or loaded, not to read a spec
+    from limmt.pae import TrainedPAE
 
 
 class StatsConfig(BaseModel):
@@ -161,6 +164,8 @@ class PaeEmbedder(Embedder):
             if on_progress is not None:
                 on_progress(f"epoch {min(epochs, (done - 1) // batches + 1)}/{epochs}", done, count, loss)
 
+        from limmt.pae import train_pae
+
         self._trained = train_pae(cut, self._network_config, on_batch=batch_done)
         return {"windows": int(chosen.size), "of_windows": total, "final_loss": self._trained.final_loss,
                 "losses": self._trained.losses}
@@ -169,6 +174,8 @@ class PaeEmbedder(Embedder):
         self._model.save(path)
 
     def load(self, path: Path) -> dict[str, Any]:
+        from limmt.pae import TrainedPAE
+
         trained = TrainedPAE.load(path)
         mine, theirs = (c.model_dump(exclude={"device"}) for c in (self._network_config, trained.config))
         if mine != theirs:
