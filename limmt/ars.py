@@ -30,19 +30,27 @@ class AdaptiveRatio:
     count: int
 
 
-def effective_dimension(embeddings: np.ndarray, variance: float = 0.95, standardize: bool = True) -> int:
-    """Principal components of an (n, D) embedding needed to explain the share ``variance`` of its variance
-    (1 when it has none). ``standardize`` first gives every dimension unit variance (a PAE's amplitudes are in
-    latent units, its frequencies in Hz)."""
+def explained_variance(embeddings: np.ndarray, standardize: bool = True) -> np.ndarray:
+    """The cumulative share of an (n, D) embedding's variance that its first 1, 2, ... principal components explain,
+    (min(n, D),); all zeros when it has no variance. ``standardize`` first gives every dimension unit variance (a
+    PAE's amplitudes are in latent units, its frequencies in Hz)."""
     values = np.asarray(embeddings, dtype=np.float64)
     centred = values - values.mean(axis=0)
     if standardize:
         spread = centred.std(axis=0)
         centred = centred / np.where(spread > 1e-12, spread, 1.0)
     powers = np.linalg.svd(centred, compute_uv=False) ** 2 if len(values) > 1 else np.zeros(1)
-    if powers.sum() <= 0:
+    total = powers.sum()
+    return np.cumsum(powers) / total if total > 0 else np.zeros_like(powers)
+
+
+def effective_dimension(embeddings: np.ndarray, variance: float = 0.95, standardize: bool = True) -> int:
+    """Principal components of an (n, D) embedding needed to explain the share ``variance`` of its variance
+    (1 when it has none); ``standardize`` as for :func:`explained_variance`."""
+    curve = explained_variance(embeddings, standardize)
+    if not curve.any():
         return 1
-    return int(np.searchsorted(np.cumsum(powers) / powers.sum(), variance - 1e-12) + 1)
+    return int(np.searchsorted(curve, variance - 1e-12) + 1)
 
 
 def adaptive_ratio(embeddings: np.ndarray, *, c: float = 0.5, variance: float = 0.95,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -257,6 +258,45 @@ def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, heigh
                                    robot=corpus.robot_name,
                                    progress=lambda done, total: progress.update(task, completed=done, total=total))
     err.print(f"Wrote {count} frames of clip {index} ({motion.name}) to {out_file}", highlight=False)
+
+
+@corpus.command("export")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--format", "format_name", required=True, help="The format to write (`limmt plugins` lists them).")
+@click.option("--selection", help="A stored selection to export [default: every clip Stage I kept; every clip of an "
+                                  "unscored store].")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True),
+              help="Resample to this rate [default: the format's (50 beyondmimic_npz, 30 unitree_csv), else each "
+                   "clip's own].")
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="The folder to write; an earlier export there is replaced once the new one is complete.")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="A write option of the format, e.g. --set layout=beyondmimic for beyondmimic_npz; repeatable.")
+@json_option
+def corpus_export(store: Path, format_name: str, selection: str | None, fps: float | None, out_dir: Path,
+                  settings: tuple[str, ...], json_: bool) -> None:
+    """Export clips of a store as the files a tracker reads: one file per clip, export.json (format, quaternion
+    order, joint and body names, one entry per clip), and motions.yaml (TWIST2's library index) for gmr_pkl."""
+    import yaml
+
+    from limmt.export import export_clips
+
+    options: dict[str, Any] = {} if fps is None else {"fps": fps}
+    for setting in settings:
+        key, _, value = setting.partition("=")
+        if not value:
+            raise click.BadParameter(f"expected KEY=VALUE, got {setting!r}", param_hint="--set")
+        options[key] = yaml.safe_load(value)
+    with Progress(TextColumn("[bold]Exporting"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=err, transient=True) as progress:
+        task = progress.add_task("", total=None)
+        run = export_clips(_open(store), format_name, out_dir, selection=selection,
+                           options=options, registry=get_registry(),
+                           on_progress=lambda done, total: progress.update(task, completed=done, total=total))
+    if json_:
+        print_json(run.to_json())
+    else:
+        err.print(f"Exported {run.clips} clips as {run.format} to {run.out} in {run.seconds:.1f} s", highlight=False)
 
 
 # ------------------------------------------------------------------------------------------------------ score
@@ -628,6 +668,29 @@ def analyze_calibrate(store: Path, percentile: float, roles: tuple[str, ...], cl
                   highlight=False)
 
 
+# ------------------------------------------------------------------------------------------------------ report
+
+
+@cli.command("report")
+@click.argument("run", type=click.Path(path_type=Path))
+@click.option("--out", "out_file", type=click.Path(path_type=Path, dir_okay=False),
+              help="The HTML file to write; its JSON summary goes beside it [default: RUN/report.html for a run "
+                   "directory, <store>.report.html beside a store].")
+@click.option("json_", "--json", is_flag=True, help="Print the summary on stdout as well.")
+def report(run: Path, out_file: Path | None, json_: bool) -> None:
+    """Write an HTML report of RUN, a run directory of `limmt apply` (it holds limmt.lock) or a corpus store: Stage I
+    counts, drop reasons and score distributions, the embedding and each selection, with its JSON summary beside it."""
+    from limmt.formats.corpus import Corpus
+    from limmt.report import build_report, locate_run
+
+    store, lock, default_out = locate_run(run)
+    out_file = out_file or default_out
+    summary = build_report(Corpus.open(store), out_file, lock=lock)
+    err.print(f"Wrote {out_file} (summary: {out_file.with_suffix('.json')})", highlight=False)
+    if json_:
+        print_json(summary)
+
+
 # ------------------------------------------------------------------------------------------------------ robot
 
 
@@ -699,6 +762,79 @@ def plugins(json_: bool) -> None:
 # ------------------------------------------------------------------------------------------------------ spec
 
 
+# ------------------------------------------------------------------------------------------------------ apply
+
+
+@cli.command("apply")
+@click.argument("spec_file", type=click.Path(path_type=Path))
+@click.option("--run-dir", type=click.Path(path_type=Path),
+              help="Where the run goes (default: the spec's run_dir, else runs/<spec name>).")
+@click.option("--force", is_flag=True, help="Run every step again, even those whose inputs did not change.")
+@click.option("--from", "from_stage", metavar="STAGE",
+              help="Run this stage (ingest, score, embed, select, export, report) or step (e.g. select.main) "
+                   "and every step after it again.")
+@click.option("--dry-run", is_flag=True, help="Print what would run, and why; run nothing.")
+@json_option
+def apply_spec(spec_file: Path, run_dir: Path | None, force: bool, from_stage: str | None, dry_run: bool,
+               json_: bool) -> None:
+    """Run a spec end to end: ingest, score, embed, select, export, report.
+
+    Each step is keyed by the hash of its config and inputs, so a re-run does only what changed: a changed
+    select ratio re-runs that selection, its exports and the report. Each run writes limmt.lock (spec hash,
+    versions, each step's config hash, inputs and timings) in its run directory. Ctrl-C keeps every finished step;
+    run the same command again to go on."""
+    from limmt.pipeline import OnStep, apply
+
+    current: dict[str, Any] = {}
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[what]}"), TimeElapsedColumn(), console=err, transient=True) as progress:
+        task = progress.add_task("", total=None, what="", visible=False)
+
+        def begin(run: Any, step: Any, action: str, reason: str) -> None:
+            current["step"] = step.name
+            label = f"{run.label}: " if run.label else ""
+            progress.update(task, description=f"{label}{step.name}", completed=0, total=None, what=reason,
+                            visible=action != "cached")
+
+        def end(run: Any, outcome: Any) -> None:
+            label = f"[dim]{run.label}[/dim] " if run.label else ""
+            timing = f" {outcome.seconds:6.1f} s" if outcome.action != "cached" else ""
+            err.print(f"{label}{outcome.name:<14} {outcome.action:<7}{timing}  [dim]{outcome.reason}[/dim]")
+
+        def advance(done: int, total: int | None, what: str) -> None:
+            progress.update(task, completed=done, total=total, what=what)
+
+        started = time.perf_counter()
+        try:
+            outcomes = apply(spec_file, run_dir=run_dir, force=force, from_stage=from_stage, dry_run=dry_run,
+                             progress=advance, hooks=OnStep(begin, end))
+        except KeyboardInterrupt:
+            progress.stop()
+            err.print(f"Interrupted during {current.get('step', 'planning')}; every finished step is kept. Run the "
+                      f"same command again to go on.", highlight=False)
+            sys.exit(130)
+    seconds = time.perf_counter() - started
+    summary = [{"run": o.label, "run_dir": str(o.run_dir), "store": str(o.store),
+                "steps": [dataclasses.asdict(step) for step in o.steps]} for o in outcomes]
+    if json_:
+        print_json({"seconds": round(seconds, 3), "runs": summary})
+        return
+    if dry_run:
+        table = Table(title="plan", title_justify="left")
+        for header in ("run", "step", "action", "reason"):
+            table.add_column(header)
+        for o in outcomes:
+            for step in o.steps:
+                table.add_row(o.label or "", step.name, step.action, step.reason)
+        out.print(table)
+        return
+    ran = sum(len(o.ran) for o in outcomes)
+    steps = sum(len(o.steps) for o in outcomes)
+    where = ", ".join(sorted({str(o.run_dir) for o in outcomes}))
+    err.print(f"Done in {seconds:.1f} s: {ran} of {steps} steps ran, the rest were up to date; results in {where}",
+              highlight=False)
+
+
 @cli.group(cls=ListingGroup)
 def spec() -> None:
     """Check spec files and print their schema."""
@@ -712,6 +848,14 @@ def spec_validate(file: Path) -> None:
 
     load_spec(file)
     err.print(f"{file}: valid", highlight=False)
+
+
+@spec.command("reference")
+def spec_reference() -> None:
+    """Print every spec key and every option of the installed plugins as Markdown (README's spec reference)."""
+    from limmt.spec_reference import spec_reference as reference
+
+    click.echo(reference(), nl=False)
 
 
 @spec.command("schema")

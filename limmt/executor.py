@@ -142,7 +142,7 @@ class LocalExecutorSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     type: Literal["local"]
-    workers: int | None = Field(default=None, ge=1)
+    workers: int | None = Field(default=None, ge=1, description="worker processes; default: one per core")
 
 
 class DaskExecutorSpec(BaseModel):
@@ -151,7 +151,7 @@ class DaskExecutorSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     type: Literal["dask"]
-    address: str
+    address: str = Field(description="the scheduler, e.g. tcp://10.0.0.5:8786")
 
 
 EXECUTORS = ("inline", "local", "dask")

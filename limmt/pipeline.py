@@ -417,7 +417,7 @@ def _export(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
     out = run.run_dir / entry.folder
     result = export_clips(Corpus.open(run.store), entry.type, out, selection=entry.selection, options=options,
                           registry=ctx.registry, on_progress=lambda done, total: ctx.tell(done, total, "exporting"))
-    return {"file": str(Path(entry.folder) / "export.json"), "out": str(out), "clips": len(result.clips)}
+    return {"file": str(Path(entry.folder) / "export.json"), "out": str(out), "clips": result.clips}
 
 
 def _report(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
@@ -434,12 +434,14 @@ _RUNNERS = {"ingest": _ingest, "score": _score, "embed": _embed, "select": _sele
             "report": _report}
 
 
-def _find_shared(step: Step, runs: list[_Run], current: _Run) -> tuple[_Run, dict[str, Any]] | None:
-    """Another run of the sweep whose lock has this step's key done, with its outputs intact."""
+def _find_shared(step: Step, runs: list[_Run], current: _Run,
+                 fresh: set[tuple[Path, str]] | None = None) -> tuple[_Run, dict[str, Any]] | None:
+    """Another run of the sweep whose lock has this step's key done, with its outputs intact (and, when ``fresh``
+    is given, computed in this apply)."""
     if step.stage not in ("score", "embed", "select"):
         return None  # exports and reports are files of their own run
     for other in runs:
-        if other is current:
+        if other is current or (fresh is not None and (other.run_dir, step.name) not in fresh):
             continue
         record = read_lock(other.run_dir).get("stages", {}).get(step.name)
         if record and record.get("key") == step.key and record.get("status") == "done" and _intact(
@@ -448,9 +450,14 @@ def _find_shared(step: Step, runs: list[_Run], current: _Run) -> tuple[_Run, dic
     return None
 
 
-def _decide(step: Step, run: _Run, runs: list[_Run], forced: bool) -> tuple[str, str, Any]:
-    """(action, reason, shared-from) for a step before it runs."""
+def _decide(step: Step, run: _Run, runs: list[_Run], forced: bool,
+            fresh: set[tuple[Path, str]]) -> tuple[str, str, Any]:
+    """(action, reason, shared-from) for a step before it runs; ``fresh`` holds the (run, step) pairs this apply
+    ran, which a forced step may still share."""
     if forced:
+        shared = _find_shared(step, runs, run, fresh)
+        if shared is not None:
+            return "shared", f"forced; run {shared[0].label} just computed it", shared
         return "ran", "forced", None
     record = run.lock.get("stages", {}).get(step.name)
     if record is None:
@@ -494,12 +501,12 @@ class OnStep:
 
 
 def _execute(run: _Run, runs: list[_Run], ctx: _Context, from_step: str | None, force: bool, dry_run: bool,
-             hooks: OnStep) -> RunOutcome:
+             hooks: OnStep, fresh: set[tuple[Path, str]]) -> RunOutcome:
     outcome = RunOutcome(run.label, run.run_dir, run.store)
     forcing = force
     for step in run.steps:
         forcing = forcing or step.name == from_step or step.stage == from_step
-        action, reason, shared = _decide(step, run, runs, forcing)
+        action, reason, shared = _decide(step, run, runs, forcing, fresh)
         if dry_run:
             outcome.steps.append(StepOutcome(step.name, step.stage, "would run" if action == "ran" else action,
                                              reason))
@@ -532,6 +539,8 @@ def _execute(run: _Run, runs: list[_Run], ctx: _Context, from_step: str | None, 
                           finished=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
         run.lock["stages"][step.name] = record
         _write_lock(run)
+        if action == "ran":
+            fresh.add((run.run_dir, step.name))
         done = StepOutcome(step.name, step.stage, action, reason, time.perf_counter() - started)
         outcome.steps.append(done)
         hooks.end(run, done)
@@ -575,7 +584,8 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
         raise LimmtError(f"--from {from_stage}: the spec has no such step; its steps: "
                          f"{', '.join(step.name for step in runs[0].steps)}")
     ctx = _Context(spec, registry, progress)
-    outcomes = []
+    outcomes: list[RunOutcome] = []
+    fresh: set[tuple[Path, str]] = set()
     try:
         every = [*([base] if base else []), *runs]
         for run in every:
@@ -583,12 +593,12 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
         if base is not None:
             base.lock["sweep"] = {"runs": [{"label": r.label, "dir": str(r.run_dir), "values": r.values}
                                            for r in runs]}
-            outcomes.append(_execute(base, every, ctx, from_stage, force, dry_run, hooks))
+            outcomes.append(_execute(base, every, ctx, from_stage, force, dry_run, hooks, fresh))
             digest = None if dry_run else base.lock["stages"]["ingest"]["outputs"]["digest"]
         for run in runs:
             if base is not None and not dry_run:
                 _ensure_view(run, digest)
-            outcomes.append(_execute(run, every, ctx, from_stage, force, dry_run, hooks))
+            outcomes.append(_execute(run, every, ctx, from_stage, force, dry_run, hooks, fresh))
     finally:
         ctx.close()
     return outcomes

@@ -54,3 +54,38 @@ def yaw(q: np.ndarray) -> np.ndarray:
     """(...,) heading angle, rad: the rotation about the world z-axis of the body's x-axis."""
     w, x, y, z = np.moveaxis(q, -1, 0)
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(..., 3) vectors ``v`` rotated by the unit quaternions ``q`` (..., 4), broadcast against each other."""
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def rotation_vector(q: np.ndarray) -> np.ndarray:
+    """(..., 3) axis times angle (rad, in [0, π]) of the unit quaternions (..., 4): the logarithm map, ``2·log q``."""
+    q = np.where(q[..., :1] < 0, -q, q)  # the shorter way round
+    sine = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(sine, q[..., :1])
+    # angle / sin(angle/2) tends to 2 as the angle vanishes.
+    scale = np.where(sine > 1e-12, angle / np.maximum(sine, 1e-12), 2.0)
+    return q[..., 1:] * scale
+
+
+def slerp(a: np.ndarray, b: np.ndarray, share: np.ndarray) -> np.ndarray:
+    """(..., 4) spherical linear interpolation from unit quaternions ``a`` to ``b`` (..., 4) by ``share`` (...,) in
+    [0, 1], along the shorter arc; unit norm. Nearly equal pairs are interpolated linearly and normalised, which is
+    exact to float64 precision there and avoids dividing by a vanishing sine."""
+    share = np.asarray(share, dtype=np.float64)[..., None]
+    dot = np.sum(a * b, axis=-1, keepdims=True)
+    b = np.where(dot < 0, -b, b)
+    dot = np.abs(dot)
+    theta = np.arccos(np.clip(dot, -1.0, 1.0))
+    sine = np.sin(theta)
+    near = sine < 1e-6
+    safe = np.where(near, 1.0, sine)
+    wa = np.where(near, 1.0 - share, np.sin((1.0 - share) * theta) / safe)
+    wb = np.where(near, share, np.sin(share * theta) / safe)
+    out = wa * a + wb * b
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)

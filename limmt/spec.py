@@ -68,10 +68,10 @@ class FilesSource(_Strict):
     """Ingest motion files: glob patterns, read as ``format`` (``auto``: by suffix and sniffing)."""
 
     type: Literal["files"]
-    paths: list[str] = Field(min_length=1)
-    format: str = "auto"
+    paths: list[str] = Field(min_length=1, description="files, folders (searched recursively) and glob patterns")
+    format: str = Field(default="auto", description="a format of `limmt plugins`; auto: by suffix and content")
     source: str | None = Field(default=None, description="dataset label stored with each clip")
-    split: str = "train"
+    split: str = Field(default="train", description="split label stored with each clip")
     strict: bool = Field(default=False, description="fail on the first unreadable file instead of skipping it")
 
 
@@ -80,8 +80,8 @@ class SyntheticSource(_Strict):
 
     type: Literal["synthetic"]
     clips: int = Field(ge=1, description="how many clips to make")
-    seed: int = 0
-    fps: float = Field(default=30.0, ge=1.0)
+    seed: int = Field(default=0, description="the same seed gives the same clips")
+    fps: float = Field(default=30.0, ge=1.0, description="frame rate")
     artifact_share: float = Field(default=0.3, ge=0.0, le=1.0, description="share of clips with one artifact")
 
 
@@ -89,7 +89,8 @@ class CorpusSection(_Strict):
     """The corpus store every stage reads and writes, and where its clips come from."""
 
     store: Path | None = Field(default=None, description="default: corpus.zarr in the run directory")
-    source: FilesSource | SyntheticSource | None = None
+    source: FilesSource | SyntheticSource | None = Field(
+        default=None, description="what to build the store from; none: the store exists already")
 
 
 class Export(_Strict):
@@ -97,8 +98,8 @@ class Export(_Strict):
     directory; default ``exports/<selection>-<type>``) in format ``type``; the format's write options come beside."""
 
     type: str
-    out: Path | None = None
-    selection: str | None = None
+    out: Path | None = Field(default=None, description="the folder, relative to the run directory")
+    selection: str | None = Field(default=None, description="a name under select:; default: every kept clip")
 
     @property
     def folder(self) -> Path:
@@ -127,25 +128,28 @@ class SweepPoint:
 class ReportSection(_Strict):
     """Write the HTML report (and its JSON summary beside it) into the run directory."""
 
-    out: Path = Path("report.html")
-    title: str | None = None
+    out: Path = Field(default=Path("report.html"), description="the HTML file, relative to the run directory")
+    title: str | None = Field(default=None, description="default: the run directory")
 
 
 class Spec(_Strict):
     """A validated spec. ``spec_model`` subclasses it per registry; stage fields then hold component configs."""
 
     run_dir: Path | None = Field(default=None, description="where the run's outputs go; default runs/<spec name>")
-    corpus: CorpusSection
-    executor: LocalExecutorSpec | DaskExecutorSpec | None = None
-    score: BaseModel | None = None
-    embed: BaseModel | None = None
-    select: dict[str, BaseModel] | None = None
-    export: list[Export] | None = None
-    report: ReportSection | None = None
-    track: BaseModel | None = None
+    corpus: CorpusSection = Field(description="the store and where its clips come from")
+    executor: LocalExecutorSpec | DaskExecutorSpec | None = Field(
+        default=None, description="where per-clip work runs; default: a local process pool, one worker per core")
+    score: BaseModel | None = Field(default=None, description="Stage I: a scorer, e.g. {type: physics}")
+    embed: BaseModel | None = Field(default=None, description="Stage II: an embedder, e.g. {type: pae}")
+    select: dict[str, BaseModel] | None = Field(
+        default=None, description="Stage III: named selections, each a sampler, e.g. {main: {type: wfps, ratio: auto}}")
+    export: list[Export] | None = Field(default=None, description="tracker files of a selection, one entry per export")
+    report: ReportSection | None = Field(default=None, description="the HTML report; {} for the defaults")
+    track: BaseModel | None = Field(default=None, description="train and evaluate a tracker on a selection")
     sweep: dict[str, list[Any]] | None = Field(
         default=None, description="dotted spec paths to lists of values, e.g. {select.main.ratio: [0.03, 0.1]}: one "
-                                  "run per combination, each in its own sub-directory, sharing unaffected stages")
+                                  "run per combination, each in its own sub-directory, sharing unaffected stages; "
+                                  "'a.b+c.d' sets both paths to each value")
 
     _points: list[SweepPoint] = PrivateAttr(default_factory=list)
 
@@ -353,9 +357,11 @@ def _set_at(data: Any, key: str, value: Any) -> str | None:
         elif isinstance(node, dict):
             if last:
                 node[part] = value
+            elif part not in node and depth > 0:  # a nested setting left at its default, e.g. score.terms
+                node[part] = {}
             elif not isinstance(node.get(part), dict | list):
                 return f"the spec has no mapping at {'.'.join(parts[: depth + 1])!r}"
-            node = node.get(part)
+            node = node[part]
         else:
             return f"{'.'.join(parts[:depth])!r} is not a mapping"
     return None
@@ -363,7 +369,7 @@ def _set_at(data: Any, key: str, value: Any) -> str | None:
 
 def _label(values: dict[str, Any]) -> str:
     """A directory name for one sweep point: ``leaf=value`` per swept key (the whole key where leaves clash)."""
-    leaves = [key.split(".")[-1] for key in values]
+    leaves = [key.split("+")[0].split(".")[-1] for key in values]
     parts = [f"{leaf if leaves.count(leaf) == 1 else key}={value}"
              for leaf, (key, value) in zip(leaves, values.items(), strict=True)]
     return re.sub(r"[^A-Za-z0-9._=,+-]", "_", ",".join(parts))
@@ -379,9 +385,10 @@ def _expand_sweep(model: type[Spec], doc: yamlpos.Document,
         data = copy.deepcopy(base)
         failed = False
         for key, value in values.items():
-            if (reason := _set_at(data, key, value)) is not None:
-                problems.append((*doc.keys[("sweep", key)], f"sweep {key!r}: {reason}"))
-                failed = True
+            for path in key.split("+"):  # tied paths take the same value
+                if (reason := _set_at(data, path, value)) is not None:
+                    problems.append((*doc.keys[("sweep", key)], f"sweep {path!r}: {reason}"))
+                    failed = True
         if failed:
             continue
         select = data.get("select")
@@ -391,7 +398,8 @@ def _expand_sweep(model: type[Spec], doc: yamlpos.Document,
         except ValidationError as error:
             for e in error.errors():
                 where = ".".join(map(str, e["loc"]))
-                key = next((k for k in values if where.startswith(k) or k.startswith(where)), next(iter(values)))
+                key = next((k for k in values if any(where.startswith(p) or p.startswith(where)
+                                                     for p in k.split("+"))), next(iter(values)))
                 problems.append((*doc.keys[("sweep", key)], f"sweep {_label(values)}: {where}: {e['msg']}"))
         else:
             points.append(SweepPoint(_label(values), values, spec))

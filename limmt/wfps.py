@@ -27,7 +27,7 @@ It touches far fewer points a step:
 All distances stay float64; the products only choose which exact norms to compute, with a margin of
 ``64·(D + 8)·eps·(‖x‖² + ‖p‖²)`` (centred) on the squared distances, far above their rounding error. The cost
 depends on the data: on 16-dimensional normal points a step costs a few hundred points' worth of work rather than n.
-``benchmarks/select.py`` times both forms.
+``benchmarks/selection.py`` times both forms.
 """
 
 from __future__ import annotations

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -11,11 +12,12 @@ from limmt.formats.clip import Clip
 from limmt.robot import load_robot
 
 
-def assert_round_trip(fmt: MotionFormat, clip: Clip, tmp_path: Path) -> Clip:
-    """Write ``clip`` in ``fmt``, read it back, and check the qpos is identical to float32 precision."""
+def assert_round_trip(fmt: MotionFormat, clip: Clip, tmp_path: Path, **options: Any) -> Clip:
+    """Write ``clip`` in ``fmt`` (with write ``options``), read it back, and check the qpos is identical to float32
+    precision."""
     robot = load_robot()
     path = tmp_path / f"round_trip{fmt.suffixes[0]}"
-    fmt.write(clip, path, robot)
+    fmt.write(clip, path, robot, fmt.write_options(options))
     (back,) = fmt.read(path, robot)
     np.testing.assert_array_equal(back.qpos, clip.qpos)
     assert back.fps == clip.fps

@@ -129,8 +129,7 @@ def test_spec_validate_and_schema(tmp_path):
     result = run("spec", "validate", bad)
     assert result.exit_code == 2
     lines = result.stderr.splitlines()
-    assert lines[0] == f"{bad}:1:1: missing required key 'store'"
-    assert lines[1].startswith(f"{bad}:2:3: unknown key 'stor' (did you mean 'store'?)")
+    assert lines[0].startswith(f"{bad}:2:3: unknown key 'stor' (did you mean 'store'?)")
     assert any(line.startswith(f"{bad}:3:") and "unknown format 'csv'" in line for line in lines)
     assert any(line.startswith(f"{bad}:4:") and "naming the scorer; choose one of: physics" in line for line in lines)
     schema = json.loads(run("spec", "schema").output)

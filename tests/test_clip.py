@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from limmt.formats.clip import Clip, robot_clip
+from limmt.formats.clip import Clip, resample_clip, robot_clip
 from limmt.robot import load_robot
 from limmt.testing import make_clip
 
@@ -51,3 +51,29 @@ def test_a_stored_clip_equals_a_checked_one():
     assert stored.__dict__.keys() == clip.__dict__.keys()
     assert all(np.array_equal(getattr(stored, k), getattr(clip, k)) for k in clip.__dict__)
     assert stored.content_id == clip.content_id
+
+
+def test_resampling_keeps_the_clip_at_its_own_rate_and_its_labels():
+    clip = make_clip(frames=31, fps=30.0, seed=2)
+    assert resample_clip(clip, 30.0) is clip
+    fast = resample_clip(clip, 50.0)
+    assert fast.fps == 50.0 and fast.length == 51 and fast.name == clip.name and fast.source == clip.source
+    np.testing.assert_allclose(fast.qpos[::5], clip.qpos[::3], atol=1e-6)  # every 0.1 s is a frame of both
+    slow = resample_clip(clip, 10.0)
+    np.testing.assert_array_equal(slow.qpos, clip.qpos[::3])  # a whole ratio picks source frames exactly
+    assert resample_clip(make_clip(frames=1), 50.0).length == 1
+    with pytest.raises(ValueError, match="fps must be positive"):
+        resample_clip(clip, 0.0)
+
+
+def test_resampling_interpolates_linearly_and_slerps_the_root():
+    qpos = np.zeros((2, 36))
+    qpos[:, 2] = (0.7, 0.8)
+    qpos[:, 7] = (0.0, 0.4)
+    angle = 2.4  # about z, from the identity
+    qpos[:, 3:7] = ((1, 0, 0, 0), (np.cos(angle / 2), 0, 0, np.sin(angle / 2)))
+    double = resample_clip(Clip(name="x", fps=10.0, qpos=qpos), 20.0)
+    assert double.length == 3
+    np.testing.assert_allclose(double.qpos[1, [2, 7]], (0.75, 0.2), atol=1e-6)
+    np.testing.assert_allclose(double.qpos[1, 3:7], (np.cos(angle / 4), 0, 0, np.sin(angle / 4)), atol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(double.qpos[:, 3:7], axis=1), 1.0, atol=1e-6)

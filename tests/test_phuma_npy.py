@@ -39,6 +39,14 @@ def test_full_29dof_round_trip(tmp_path):
     assert np.load(tmp_path / "round_trip.npy", allow_pickle=True).item()["dof_pos"].shape == (40, 29)
 
 
+def test_resampled_on_request_and_23dof_kept(shared_data, tmp_path):
+    (clip,) = FMT.read(shared_data / "phuma" / "kick_chunk_0000_g1.npy", ROBOT)
+    FMT.write(clip, tmp_path / "m.npy", ROBOT, FMT.write_options({"fps": 50}))
+    written = np.load(tmp_path / "m.npy", allow_pickle=True).item()
+    assert written["fps"] == 50 and written["dof_pos"].shape == (199, 23) and written["root_ori"].shape == (199, 4)
+    np.testing.assert_allclose(np.linalg.norm(written["root_ori"], axis=1), 1.0, atol=1e-6)
+
+
 def test_human_arrays_and_broken_dicts_are_refused(shared_data, tmp_path):
     with pytest.raises(MotionFileError, match="holds a float32 array of shape \\(146, 69\\)"):
         FMT.read(shared_data / "phuma" / "kick_human_smplx.npy", ROBOT)

@@ -3,7 +3,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from limmt.quaternion import normalize_continuous, wxyz_to_xyzw, xyzw_to_wxyz
+from limmt.quaternion import (
+    multiply,
+    normalize_continuous,
+    rotate,
+    rotation_vector,
+    slerp,
+    wxyz_to_xyzw,
+    xyzw_to_wxyz,
+)
 
 
 def test_order_conversions_are_inverse():
@@ -29,3 +37,32 @@ def test_zero_quaternion_names_the_frame():
     q[3] = 0
     with pytest.raises(ValueError, match="frame 3"):
         normalize_continuous(q)
+
+
+def _about(axis: list[float], angle: float) -> np.ndarray:
+    axis = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+
+
+def test_slerp_is_unit_and_halves_the_angle():
+    a, b = _about([1, 2, 3], 0.4), _about([-1, 0.5, 2], 2.9)
+    share = np.linspace(0, 1, 11)
+    out = slerp(np.tile(a, (11, 1)), np.tile(b, (11, 1)), share)
+    np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(out[[0, -1]], [a, b], atol=1e-12)
+    # Halfway from the identity to a turn of 2.4 rad about z is the turn of 1.2 rad about z.
+    np.testing.assert_allclose(slerp(_about([0, 0, 1], 0.0), _about([0, 0, 1], 2.4), 0.5), _about([0, 0, 1], 1.2),
+                               atol=1e-12)
+    # The shorter arc: -b is the same rotation as b.
+    np.testing.assert_allclose(slerp(a, -b, 0.3), slerp(a, b, 0.3), atol=1e-12)
+    np.testing.assert_allclose(slerp(a, a + 1e-9, 0.5), a, atol=1e-8)  # nearly equal: no division by ~0
+
+
+def test_rotation_vector_and_rotate():
+    q = _about([0, 3, 4], 2.0)
+    np.testing.assert_allclose(rotation_vector(q), [0, 1.2, 1.6], atol=1e-12)
+    np.testing.assert_allclose(rotation_vector(-q), [0, 1.2, 1.6], atol=1e-12)
+    np.testing.assert_array_equal(rotation_vector(np.array([1.0, 0, 0, 0])), [0, 0, 0])
+    np.testing.assert_allclose(rotate(_about([0, 0, 1], np.pi / 2), np.array([1.0, 0, 0])), [0, 1, 0], atol=1e-12)
+    a, b, v = _about([1, 0, 1], 0.7), _about([0, 1, 1], -1.3), np.array([0.3, -2.0, 0.5])
+    np.testing.assert_allclose(rotate(multiply(a, b), v), rotate(a, rotate(b, v)), atol=1e-12)

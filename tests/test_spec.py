@@ -141,7 +141,8 @@ def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) ->
     ]
     top = problems("corpus: {store: s}\nscroe: {type: fake}\n", registry, tmp_path)
     assert top[0][:2] == (2, 1)
-    assert top[0][2].startswith("unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, score")
+    assert top[0][2].startswith(
+        "unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, score")
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:

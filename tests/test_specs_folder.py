@@ -15,7 +15,7 @@ SPECS = sorted((Path(__file__).resolve().parents[1] / "specs").glob("*.yaml"))
 @pytest.mark.parametrize("path", SPECS, ids=[p.name for p in SPECS])
 def test_spec_is_valid(path):
     spec = load_spec(path, build_plugin_manager(load_entrypoints=False).registry)
-    assert spec.corpus.store
+    assert spec.corpus is not None
 
 
 def test_there_are_specs():

@@ -35,9 +35,15 @@ def test_round_trip_of_a_generated_clip(tmp_path):
     assert_round_trip(FMT, clip, tmp_path)
 
 
-def test_writer_refuses_other_frame_rates(tmp_path):
-    with pytest.raises(LimmtError, match="30 fps motions only"):
-        FMT.write(make_clip(fps=50), tmp_path / "x.csv", ROBOT)
+def test_other_frame_rates_are_resampled_to_30(tmp_path):
+    clip = make_clip(frames=101, fps=50)  # 2 s
+    FMT.write(clip, tmp_path / "x.csv", ROBOT)
+    (back,) = FMT.read(tmp_path / "x.csv", ROBOT)
+    assert back.fps == 30 and back.length == 61
+    np.testing.assert_allclose(back.qpos[[0, -1]], clip.qpos[[0, -1]], atol=1e-6)
+    np.testing.assert_allclose(back.qpos[3], clip.qpos[5], atol=1e-6)  # 0.1 s: a frame of both rates
+    with pytest.raises(LimmtError, match="no header to carry a rate and is read as 30 fps; got 50"):
+        FMT.write(clip, tmp_path / "x.csv", ROBOT, FMT.write_options({"fps": 50}))
 
 
 def _write(tmp_path, text):

@@ -13,7 +13,7 @@ import numpy as np
 
 import limmt
 from limmt.errors import MotionFileError
-from limmt.formats import Clip, MotionFormat
+from limmt.formats import Clip, MotionFormat, WriteOptions
 from limmt.formats.base import clip_from_file
 from limmt.robot import RobotSpec
 
@@ -44,7 +44,8 @@ class MotionJson(MotionFormat):
         return [clip_from_file(path, robot, fps=float(data["fps"]), root_pos=qpos[:, :3],
                                root_quat_wxyz=qpos[:, 3:7], joints=qpos[:, 7:], joint_names=data["joint_names"])]
 
-    def write(self, clip: Clip, path: Path, robot: RobotSpec) -> None:
+    def write(self, clip: Clip, path: Path, robot: RobotSpec, options: WriteOptions | None = None) -> None:
+        clip, _ = self.prepare(clip, options)  # checked options; the clip resampled when options.fps asks
         # repr of a float32 widened to float64 round-trips it exactly.
         path.write_text(json.dumps({"fps": clip.fps, "joint_names": list(robot.joint_names),
                                     "qpos": clip.qpos.astype(np.float64).tolist()}))

@@ -10,6 +10,7 @@ from typing import Any
 
 _EXPORTS = {
     "MotionFormat": "limmt.formats.base",
+    "WriteOptions": "limmt.formats.base",
     "Clip": "limmt.formats.clip",
     "robot_clip": "limmt.formats.clip",
     "ColumnInfo": "limmt.formats.corpus",

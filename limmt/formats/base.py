@@ -3,25 +3,67 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
 from limmt.errors import LimmtError, MotionFileError
-from limmt.formats.clip import Clip, robot_clip
+from limmt.formats.clip import Clip, resample_clip, robot_clip
 from limmt.robot import RobotSpec
+
+
+class WriteOptions(BaseModel):
+    """Settings of a writer. A format with options of its own subclasses this; fields stay flat, typed, documented
+    and defaulted, since a spec's export entry takes them as keys beside ``type``, ``out`` and ``selection``."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    fps: float | None = Field(default=None, gt=0, description="frames per second to write, the clip resampled to "
+                                                              "this rate; None: the format's default_fps, else the "
+                                                              "clip's own")
+
+
+@dataclass(frozen=True)
+class ExportEntry:
+    """One clip of an export, as its manifest and a motion-library index list it.
+
+    Attributes:
+        file: the file name, relative to the export folder.
+        name: the clip's name; ``clip_id`` its stable id in the store; ``source`` its dataset label.
+        fps: the rate it was written at; ``frames`` the frames written.
+        missing_joints: joints the clip's source did not have (held at 0; PHUMA's writer leaves out the wrists).
+    """
+
+    file: str
+    name: str
+    clip_id: str
+    source: str
+    fps: float
+    frames: int
+    missing_joints: tuple[str, ...] = ()
 
 
 class MotionFormat(ABC):
     """A reader (and writer, where the format is simple) of one kind of motion file.
 
     Subclasses set ``name`` (what ``--format`` takes), ``suffixes`` (lower-case, with the dot) and ``description``,
-    and implement :meth:`read`; :meth:`sniff` refines detection among formats that share a suffix.
+    and implement :meth:`read`; :meth:`sniff` refines detection among formats that share a suffix. A writer also sets
+    ``quaternion_order`` (of its files), ``default_fps`` where the format or its tracker has a fixed rate, and
+    ``WriteOptions`` to a subclass when it has options of its own.
     """
 
     name: ClassVar[str]
     suffixes: ClassVar[tuple[str, ...]]
     description: ClassVar[str] = ""
     version: ClassVar[str] = "1"
+    WriteOptions: ClassVar[type[WriteOptions]] = WriteOptions
+    default_fps: ClassVar[float | None] = None
+    quaternion_order: ClassVar[str] = "wxyz"
+    """``"wxyz"`` (scalar first, MuJoCo and the corpus) or ``"xyzw"`` (scalar last), as the format's files hold
+    orientations."""
 
     def sniff(self, path: Path) -> bool:
         """Whether ``path`` looks like this format; called only for files with one of ``suffixes``."""
@@ -39,9 +81,52 @@ class MotionFormat(ABC):
     def can_write(self) -> bool:
         return type(self).write is not MotionFormat.write
 
-    def write(self, clip: Clip, path: Path, robot: RobotSpec) -> None:
-        """Write one clip to ``path`` in this format."""
+    def write(self, clip: Clip, path: Path, robot: RobotSpec, options: WriteOptions | None = None) -> None:
+        """Write one clip to ``path`` in this format, at the rate :meth:`export_fps` gives (see :meth:`prepare`)."""
         raise NotImplementedError(f"format {self.name!r} has no writer")
+
+    def write_options(self, options: WriteOptions | Mapping[str, Any] | None = None) -> WriteOptions:
+        """``options`` as this format's ``WriteOptions`` (its defaults for None), checked.
+
+        Raises:
+            LimmtError: naming the format and every bad option.
+        """
+        if isinstance(options, self.WriteOptions):
+            return options
+        data = options.model_dump(exclude_unset=True) if isinstance(options, BaseModel) else dict(options or {})
+        try:
+            return self.WriteOptions.model_validate(data)
+        except ValidationError as error:
+            problems = "; ".join(f"{'.'.join(str(p) for p in e['loc']) or 'options'}: {e['msg']}"
+                                 for e in error.errors())
+            raise LimmtError(f"format {self.name!r}: {problems}") from None
+
+    def export_fps(self, clip: Clip, options: WriteOptions) -> float:
+        """The rate ``clip`` is written at: the option, else the format's default, else the clip's own."""
+        return options.fps or self.default_fps or clip.fps
+
+    def prepare(self, clip: Clip, options: WriteOptions | Mapping[str, Any] | None) -> tuple[Clip, WriteOptions]:
+        """What a writer starts with: the checked options and the clip resampled to :meth:`export_fps`."""
+        checked = self.write_options(options)
+        return resample_clip(clip, self.export_fps(clip, checked)), checked
+
+    def body_names(self, robot: RobotSpec, options: WriteOptions) -> list[str] | None:
+        """The bodies, in order, whose poses the written files hold; None for a format of generalized coordinates
+        only."""
+        return None
+
+    def write_library(self, folder: Path, root: Path, entries: Sequence[ExportEntry]) -> list[str]:
+        """Write the motion-library index the format's trackers read, if they read one, into ``folder``.
+
+        Args:
+            folder: where the clip files are being written.
+            root: the folder they will end up in (an index names it absolutely).
+            entries: every clip written, in order.
+
+        Returns:
+            The names of the files written (none by default).
+        """
+        return []
 
 
 def clip_from_file(path: Path, robot: RobotSpec, **parts: Any) -> Clip:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from limmt.quaternion import normalize_continuous
+from limmt.quaternion import normalize_continuous, slerp
 from limmt.robot import ROOT_DIM, RobotSpec
 
 
@@ -126,3 +127,32 @@ def robot_clip(
     missing = tuple(n for n in robot.joint_names if n not in given)
     qpos = np.concatenate([root_pos, normalize_continuous(quat), full], axis=1)
     return Clip(name=name, fps=fps, qpos=qpos, missing_joints=missing, **labels)
+
+
+def resample_clip(clip: Clip, fps: float) -> Clip:
+    """The clip sampled at ``fps`` at times 0, 1/fps, 2/fps, ... up to its last frame (the clip itself when the rates
+    agree), with its labels.
+
+    Root position and joint angles are interpolated linearly between the two neighbouring frames, the root quaternion
+    by slerp along the shorter arc (unit norm, sign-continuous), as the trackers' own converters resample (BeyondMimic
+    ``csv_to_npz.py``: lerp and slerp).
+
+    Raises:
+        ValueError: when ``fps`` is not a positive number.
+    """
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be positive, got {fps}")
+    frames = clip.length
+    if fps == clip.fps:
+        return clip
+    if frames == 1:
+        return dataclasses.replace(clip, fps=fps)
+    # The slack keeps a last frame that falls exactly on a sample time despite rounding (e.g. 31 frames 30 -> 50 fps).
+    count = math.floor((frames - 1) * fps / clip.fps + 1e-9) + 1
+    position = np.arange(count) * (clip.fps / fps)  # fractional source frame of each output frame
+    before = np.minimum(position.astype(np.int64), frames - 2)
+    share = position - before
+    qpos = clip.qpos.astype(np.float64)
+    linear = qpos[before] * (1.0 - share[:, None]) + qpos[before + 1] * share[:, None]
+    linear[:, 3:7] = normalize_continuous(slerp(qpos[before, 3:7], qpos[before + 1, 3:7], share))
+    return dataclasses.replace(clip, fps=fps, qpos=linear)

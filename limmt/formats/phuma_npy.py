@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from limmt.formats.base import MotionFormat, clip_from_file
+from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
 from limmt.formats.pickled import read_pickled_motion
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
@@ -24,6 +24,7 @@ class PhumaNpy(MotionFormat):
     name = "phuma_npy"
     suffixes = (".npy",)
     description = "PHUMA G1 npy: pickled dict root_trans, root_ori (x,y,z,w), dof_pos (23 or 29), fps"
+    quaternion_order = "xyzw"
 
     def sniff(self, path: Path) -> bool:
         try:
@@ -41,7 +42,10 @@ class PhumaNpy(MotionFormat):
                                root_quat_wxyz=xyzw_to_wxyz(np.asarray(data["root_ori"])),
                                joints=np.asarray(data["dof_pos"]))]
 
-    def write(self, clip: Clip, path: Path, robot: RobotSpec) -> None:
+    def write(self, clip: Clip, path: Path, robot: RobotSpec, options: WriteOptions | None = None) -> None:
+        """Write the dict at the clip's own rate by default: ``root_trans`` (T, 3) m, ``root_ori`` (T, 4) x,y,z,w,
+        ``dof_pos`` (T, 23) rad for a clip without wrist joints (PHUMA's 23-DoF G1), else (T, 29), and ``fps``."""
+        clip, _ = self.prepare(clip, options)
         reduced = robot.variant_joint_names(REDUCED_VARIANT)
         names = reduced if set(clip.missing_joints) >= set(robot.joint_names) - set(reduced) else robot.joint_names
         index = robot.joint_permutation(names)

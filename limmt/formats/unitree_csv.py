@@ -6,9 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from pydantic import Field, field_validator
 
 from limmt.errors import LimmtError, MotionFileError
-from limmt.formats.base import MotionFormat, clip_from_file
+from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
 from limmt.robot import ROOT_DIM, RobotSpec
@@ -16,10 +17,27 @@ from limmt.robot import ROOT_DIM, RobotSpec
 FPS = 30.0
 
 
+class CsvWriteOptions(WriteOptions):
+    """The CSV writer's options: the file has no header to carry a rate, so every file is 30 fps."""
+
+    fps: float | None = Field(default=None, gt=0, description="frames per second: 30, the format's only rate (clips "
+                                                              "are resampled to it)")
+
+    @field_validator("fps")
+    @classmethod
+    def _thirty(cls, value: float | None) -> float | None:
+        if value is not None and value != FPS:
+            raise ValueError(f"a Unitree CSV has no header to carry a rate and is read as {FPS:g} fps; got {value:g}")
+        return value
+
+
 class UnitreeCsv(MotionFormat):
     name = "unitree_csv"
     suffixes = (".csv",)
     description = "Unitree G1 CSV: root xyz, quaternion x,y,z,w, joints; 30 fps, no header"
+    WriteOptions = CsvWriteOptions
+    default_fps = FPS
+    quaternion_order = "xyzw"
 
     def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
         if path.stat().st_size == 0:
@@ -41,9 +59,9 @@ class UnitreeCsv(MotionFormat):
         return [clip_from_file(path, robot, fps=FPS, root_pos=rows[:, :3], root_quat_wxyz=xyzw_to_wxyz(rows[:, 3:7]),
                                joints=rows[:, 7:])]
 
-    def write(self, clip: Clip, path: Path, robot: RobotSpec) -> None:
-        if clip.fps != FPS:
-            raise LimmtError(f"{self.name} holds {FPS:g} fps motions only; clip {clip.name!r} is {clip.fps:g} fps")
+    def write(self, clip: Clip, path: Path, robot: RobotSpec, options: WriteOptions | None = None) -> None:
+        """Write the clip resampled to 30 fps: one row per frame, root xyz (m), quaternion x,y,z,w, joints (rad)."""
+        clip, _ = self.prepare(clip, options)
         rows = np.concatenate([clip.qpos[:, :3], wxyz_to_xyzw(clip.qpos[:, 3:7]), clip.qpos[:, 7:]], axis=1)
         # 9 significant digits round-trip every float32 exactly.
         np.savetxt(path, rows, delimiter=",", fmt="%.9g")

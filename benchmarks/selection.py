@@ -2,10 +2,10 @@
 same algorithm, ``‖x − p‖`` to every point each step) on the same data in the same run, with whether they select
 the same clips.
 
-    python benchmarks/select.py                        # N = 100,000 at 10 % and N = 1,000,000 at 1 %, D = 16
-    python benchmarks/select.py --data normal          # plain normal points only
-    python benchmarks/select.py --n 0                  # the 1,000,000 case only
-    python benchmarks/select.py --direct-budget 60     # run the direct form in full only where it takes < ~60 s
+    python benchmarks/selection.py                        # N = 100,000 at 10 % and N = 1,000,000 at 1 %, D = 16
+    python benchmarks/selection.py --data normal          # plain normal points only
+    python benchmarks/selection.py --n 0                  # the 1,000,000 case only
+    python benchmarks/selection.py --direct-budget 60     # run the direct form in full only where it takes < ~60 s
 
 Two kinds of 16-dimensional data, fixed seed: plain normal points (every direction alike: the hard case for
 skipping points), and a mixture of Gaussian clusters of unequal sizes, each spread along a few directions of its own

@@ -1,0 +1,202 @@
+"""Exporting clips of a corpus to the files a tracker reads: one file per clip, a manifest, and the tracker's
+motion-library index where it reads one.
+
+An export is written into a hidden sibling folder and renamed into place when complete, so the output folder only
+ever holds a whole export: an interrupted run leaves at most that hidden folder behind, a failed one leaves the
+previous export as it was.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import re
+import shutil
+import time
+import uuid
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import limmt
+from limmt.errors import LimmtError
+from limmt.formats.base import ExportEntry, MotionFormat, WriteOptions
+from limmt.formats.clip import resample_clip
+from limmt.formats.corpus import Corpus
+from limmt.plugins import get_registry
+from limmt.plugins.registry import Registry
+from limmt.sampler import KEEP
+
+MANIFEST = "export.json"
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+_STEM_LENGTH = 100  # far below every filesystem's 255-byte name limit, with room for a suffix and a clip id
+
+
+@dataclass(frozen=True)
+class ExportRun:
+    """What an export wrote.
+
+    Attributes:
+        format: the format's name.
+        out: the export folder.
+        selection: the selection exported, or None for every clip Stage I kept (every clip when unscored).
+        clips: clips written.
+        files: the clip files, relative to ``out``, in clip order.
+        manifest: the path of ``export.json``.
+        seconds: wall time.
+    """
+
+    format: str
+    out: Path
+    selection: str | None
+    clips: int
+    files: tuple[str, ...]
+    manifest: Path
+    seconds: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {**dataclasses.asdict(self), "out": str(self.out), "manifest": str(self.manifest),
+                "files": list(self.files)}
+
+
+def export_clips(
+    corpus: Corpus | str | Path,
+    format_name: str,
+    out: str | Path,
+    *,
+    selection: str | None = None,
+    options: WriteOptions | Mapping[str, Any] | None = None,
+    registry: Registry | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> ExportRun:
+    """Write clips of ``corpus`` to the folder ``out`` in format ``format_name``, replacing an earlier export there.
+
+    Args:
+        corpus: a robot corpus, or the path of its store.
+        selection: the name of a stored selection; None exports every clip Stage I kept (``scores/physics/keep``), or
+            every clip of a store not scored yet.
+        options: the format's write options (its ``WriteOptions``, or a mapping of them); its defaults when None.
+        registry: where the format is looked up (default: the process-wide registry).
+        on_progress: called as ``on_progress(clips done, clips total)`` after each clip.
+
+    Returns:
+        What was written. ``out`` holds one file per clip, named after the clip (made filesystem-safe and unique),
+        ``export.json`` and any library index the format writes (``motions.yaml`` for ``gmr_pkl``).
+
+    Raises:
+        UnknownChoiceError: for a format no plugin registered (the message lists the registered ones).
+        LimmtError: for a format without a writer, bad options, an unknown selection, a human corpus, or an ``out``
+            that exists and holds something other than an earlier export.
+    """
+    started = time.perf_counter()
+    fmt: MotionFormat = (registry or get_registry()).get("formats", format_name).obj
+    if not fmt.can_write:
+        raise LimmtError(f"format {format_name!r} reads files but has no writer; choose a format that writes")
+    checked = fmt.write_options(options)
+    if not isinstance(corpus, Corpus):
+        corpus = Corpus.open(corpus)
+    if corpus.kind != "robot":
+        raise LimmtError(f"{corpus.path} is a {corpus.kind} corpus; only robot motions can be exported (retarget "
+                         f"it first)")
+    robot = corpus.robot
+    indices, chosen_by = _chosen(corpus, selection)
+    out = Path(out)
+    _check_replaceable(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = out.parent / f".{out.name}.partial-{uuid.uuid4().hex[:8]}"
+    staging.mkdir()
+    try:
+        entries = _write_clips(corpus, fmt, checked, indices, staging, on_progress)
+        library = fmt.write_library(staging, out, entries)
+        manifest = {
+            "format": fmt.name, "format_version": fmt.version, "quaternion_order": fmt.quaternion_order,
+            "fps": checked.fps or fmt.default_fps, "options": checked.model_dump(),
+            "robot": robot.name, "joint_names": list(robot.joint_names),
+            **({"body_names": names} if (names := fmt.body_names(robot, checked)) is not None else {}),
+            "store": str(corpus.path), "selection": selection, "chosen_by": chosen_by,
+            "limmt_version": limmt.__version__, "library": library,
+            "clips": [dataclasses.asdict(entry) for entry in entries],
+        }
+        (staging / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+        _swap(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return ExportRun(format=fmt.name, out=out, selection=selection, clips=len(entries),
+                     files=tuple(entry.file for entry in entries), manifest=out / MANIFEST,
+                     seconds=time.perf_counter() - started)
+
+
+def _chosen(corpus: Corpus, selection: str | None) -> tuple[np.ndarray, str]:
+    """The clip indices to export and what chose them (``selections/<name>``, the keep column, or ``all``)."""
+    if selection is not None:
+        return corpus.read_selection(selection), f"selections/{selection}"
+    if not any(column.path == KEEP for column in corpus.columns()):
+        return np.arange(corpus.n_clips), "all"
+    keep = corpus.read_column(KEEP)
+    if keep.shape[0] != corpus.n_clips:
+        raise LimmtError(f"{corpus.path}: {KEEP} covers {keep.shape[0]} of {corpus.n_clips} clips; run "
+                         f"`limmt score` again, or name a selection")
+    return np.flatnonzero(keep), KEEP
+
+
+def _write_clips(corpus: Corpus, fmt: MotionFormat, options: WriteOptions, indices: np.ndarray, folder: Path,
+                 on_progress: Callable[[int, int], None] | None) -> list[ExportEntry]:
+    robot = corpus.robot
+    clip_ids = corpus.clip_column("clip_id")
+    suffix = fmt.suffixes[0]
+    taken: set[str] = {MANIFEST.lower()}
+    entries = []
+    for done, (index, clip) in enumerate(zip(indices.tolist(), corpus.iter_clips(indices)), 1):
+        clip_id = str(clip_ids[index])
+        file = _file_name(clip.name, clip_id, suffix, taken)
+        # Resampled here, once, so the manifest can give the frames written; the writer then finds the rate it wants.
+        written = resample_clip(clip, fmt.export_fps(clip, options))
+        fmt.write(written, folder / file, robot, options)
+        entries.append(ExportEntry(file=file, name=clip.name, clip_id=clip_id, source=clip.source, fps=written.fps,
+                                   frames=written.length, missing_joints=clip.missing_joints))
+        if on_progress is not None:
+            on_progress(done, len(indices))
+    return entries
+
+
+def _file_name(name: str, clip_id: str, suffix: str, taken: set[str]) -> str:
+    """A file name for a clip: its name with anything but letters, digits, ``.``, ``_`` and ``-`` replaced, made
+    unique among ``taken`` (compared without case, for case-insensitive filesystems) with the clip id, and added to
+    ``taken``."""
+    stem = _UNSAFE.sub("_", name).strip("._-")[:_STEM_LENGTH] or "clip"
+    candidates = itertools.chain([stem, f"{stem}-{clip_id}"], (f"{stem}-{clip_id}-{n}" for n in itertools.count(2)))
+    file = next(f"{c}{suffix}" for c in candidates if f"{c}{suffix}".lower() not in taken)
+    taken.add(file.lower())
+    return file
+
+
+def _check_replaceable(out: Path) -> None:
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise LimmtError(f"{out} exists and is not a folder; choose a folder to export into")
+    if any(out.iterdir()) and not (out / MANIFEST).is_file():
+        raise LimmtError(f"{out} exists and holds files that are not a limmt export (no {MANIFEST}); choose a new "
+                         f"or empty folder")
+
+
+def _swap(staging: Path, out: Path) -> None:
+    """Rename the finished ``staging`` folder to ``out``, replacing an earlier export, which is restored if the
+    rename fails."""
+    if not out.exists():
+        staging.rename(out)
+        return
+    previous = out.parent / f".{out.name}.previous-{uuid.uuid4().hex[:8]}"
+    out.rename(previous)
+    try:
+        staging.rename(out)
+    except BaseException:
+        previous.rename(out)
+        raise
+    shutil.rmtree(previous, ignore_errors=True)
