@@ -426,7 +426,9 @@ def _report(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
     out = run.run_dir / run.spec.report.out
     title = run.spec.report.title or (f"limmt run {run.run_dir}" + (f" ({run.label})" if run.label else ""))
     ctx.tell(0, None, "writing the report")
-    build_report(Corpus.open(run.store), out, title=title, lock=run.lock)
+    # The report's own record is still "running" while it is written; the page shows the steps before it.
+    done = {**run.lock, "stages": {name: record for name, record in run.lock["stages"].items() if name != step.name}}
+    build_report(Corpus.open(run.store), out, title=title, lock=done)
     return {"file": str(run.spec.report.out)}
 
 

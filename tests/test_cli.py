@@ -291,3 +291,48 @@ def _stats_config(tmp_path):
     config = tmp_path / "stats.yaml"
     config.write_text("embed: {type: stats}\n")
     return config
+
+
+APPLY_SPEC = """\
+corpus:
+  source: {type: synthetic, clips: 20, seed: 1}
+executor: {type: local, workers: 1}
+score: {type: physics}
+embed: {type: stats}
+select:
+  main: {type: wfps, embedding: stats, ratio: 0.5}
+"""
+
+
+def test_apply_runs_then_reports_up_to_date(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tiny.yaml").write_text(APPLY_SPEC)
+    first = run("apply", "tiny.yaml", "--json")
+    assert first.exit_code == 0, first.output
+    steps = json.loads(first.stdout)["runs"][0]["steps"]
+    assert [(s["name"], s["action"]) for s in steps] == [
+        ("ingest", "ran"), ("score", "ran"), ("embed", "ran"), ("select.main", "ran")]
+    again = run("apply", "tiny.yaml")
+    assert again.exit_code == 0
+    assert "0 of 4 steps ran" in again.stderr and "select.main" in again.stderr
+    plan = run("apply", "tiny.yaml", "--dry-run", "--from", "embed")
+    assert plan.exit_code == 0
+    assert "would run" in plan.stdout and "forced" in plan.stdout
+
+
+def test_apply_reports_spec_problems_and_interruptions(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.yaml").write_text("corpus:\n  source: {type: synthetic, clips: 0}\n")
+    bad = run("apply", "bad.yaml")
+    assert bad.exit_code == 2 and "bad.yaml:2:" in bad.stderr and "clips" in bad.stderr
+
+    import limmt.pipeline
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setitem(limmt.pipeline._RUNNERS, "score", interrupted)
+    (tmp_path / "tiny.yaml").write_text(APPLY_SPEC)
+    stopped = run("apply", "tiny.yaml")
+    assert stopped.exit_code == 130
+    assert "Interrupted during score" in stopped.stderr and "run the same command again" in stopped.stderr.lower()
