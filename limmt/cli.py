@@ -89,7 +89,8 @@ def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None,
     """Import motion files and folders (searched recursively) into a corpus store.
 
     A file that cannot be read is reported with its reason and skipped; the other files are imported. Motions the
-    store already holds are not added twice, so re-running an interrupted import finishes it.
+    store already holds are not added twice, so re-running an interrupted import finishes it. Human motion (AMASS,
+    LaFAN1 BVH, PHUMA SMPL-X) goes into a human store, for `limmt retarget`; one import takes files of one kind.
     """
     from limmt.formats.importer import import_files
     from limmt.robot import load_robot
@@ -160,7 +161,9 @@ def corpus_info(store: Path, json_: bool) -> None:
         return
     table = Table(show_header=False, box=None)
     table.add_row("store", summary["path"])
-    table.add_row("format", f"limmt corpus {summary['format_version']} ({summary['kind']}: {summary['robot']})")
+    subject = (f"{summary['skeleton']['name']} skeleton, {summary['skeleton']['joints']} joints"
+               if summary["kind"] == "human" else summary["robot"])
+    table.add_row("format", f"limmt corpus {summary['format_version']} ({summary['kind']}: {subject})")
     table.add_row("clips", f"{summary['clips']:,}")
     table.add_row("frames", f"{summary['frames']:,}")
     table.add_row("duration", f"{summary['duration_s'] / 3600:.2f} h ({summary['duration_s']:.1f} s)")
@@ -180,7 +183,8 @@ def corpus_ls(store: Path, limit: int | None, json_: bool) -> None:
     """List clips, one row each, with every per-clip scalar column in the store."""
     corpus = _open(store)
     count = corpus.n_clips if limit is None else min(limit, corpus.n_clips)
-    fields = {name: corpus.clip_column(name)[:count] for name in ("clip_id", "name", "source", "fps", "length")}
+    names = ("clip_id", "name", "source", "fps", "length") + (("height", "gender") if corpus.kind == "human" else ())
+    fields = {name: corpus.clip_column(name)[:count] for name in names}
     for column in corpus.columns():
         if len(column.shape) == 1 and column.shape[0] == corpus.n_clips:
             fields[column.path] = corpus.read_column(column.path)[:count]
@@ -201,7 +205,8 @@ def corpus_ls(store: Path, limit: int | None, json_: bool) -> None:
 @click.argument("store", type=click.Path(path_type=Path))
 @json_option
 def corpus_validate(store: Path, json_: bool) -> None:
-    """Check a store: clip table against frames, finite values, unit quaternions, joint count. Exit 1 on problems."""
+    """Check a store: clip table against frames, finite values, unit quaternions, joint count (a robot's, or a human
+    skeleton's). Exit 1 on problems."""
     from limmt.formats.validate import validate_corpus
 
     corpus = _open(store)
@@ -760,6 +765,79 @@ def plugins(json_: bool) -> None:
 
 
 # ------------------------------------------------------------------------------------------------------ spec
+
+
+# ------------------------------------------------------------------------------------------------------ retarget
+
+
+@cli.command("retarget")
+@click.argument("human_store", type=click.Path(path_type=Path))
+@click.option("--robot", "robot_name", default="g1", show_default=True, help="The robot to retarget to.")
+@click.option("--out", "store", required=True, type=click.Path(path_type=Path), help="The robot store to write.")
+@click.option("--fps", type=click.FloatRange(min=1.0), default=30.0, show_default=True,
+              help="Frame rate of the robot clips.")
+@executor_options
+@click.option("--resume", is_flag=True, help="Continue an interrupted retarget into --out.")
+@json_option
+def retarget_command(human_store: Path, robot_name: str, store: Path, fps: float, workers: int | None,
+                     executor_kind: str | None, address: str | None, resume: bool, json_: bool) -> None:
+    """Retarget a human store (AMASS, LaFAN1 BVH, PHUMA SMPL-X imported with `limmt corpus import`) to the robot
+    with whole-body IK, into a robot store with the quality columns retarget/<figure>.
+
+    A clip that cannot be retargeted is reported with its file and reason; the others are written. Ctrl-C keeps the
+    clips done so far: run the same command with --resume to go on."""
+    from limmt.executor import make_executor
+    from limmt.formats.corpus import Corpus
+    from limmt.retarget.retargeter import QUALITY_UNITS, RetargetConfig
+    from limmt.retargeting import retarget_corpus
+    from limmt.robot import load_robot
+
+    human = Corpus.open(human_store)
+    started = time.perf_counter()
+    with make_executor(executor_kind or "local", workers=workers, address=address) as executor, Progress(
+            TextColumn("[bold]Retargeting"), BarColumn(), MofNCompleteColumn(), TextColumn("clips"),
+            TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), console=err, transient=True) as progress:
+        task = progress.add_task("", total=None, rate="")
+
+        def advance(clips: int, frames: int, total_clips: int, total_frames: int) -> None:
+            elapsed = time.perf_counter() - started
+            rate = f"{frames / elapsed:,.0f} frames/s" if frames and elapsed > 0 else ""
+            progress.update(task, completed=clips, total=total_clips, rate=rate)
+
+        try:
+            run = retarget_corpus(human, store, load_robot(robot_name), executor, config=RetargetConfig(fps=fps),
+                                  resume=resume, on_progress=advance)
+        except KeyboardInterrupt:
+            progress.stop()
+            err.print(f"Interrupted; the clips done so far are in {store}: run the same command with --resume to go "
+                      f"on", highlight=False)
+            sys.exit(130)
+    corpus = Corpus.open(store)
+    figures = {}
+    for figure, unit in QUALITY_UNITS.items():
+        values = corpus.read_column(f"retarget/{figure}")
+        values = values[np.isfinite(values)]
+        if values.size:
+            figures[figure] = {"unit": unit, **{f"p{q}": float(np.percentile(values, q)) for q in (50, 90)},
+                               "max": float(values.max())}
+    summary = {"run": dataclasses.asdict(run), "quality": figures}
+    if json_:
+        print_json(summary)
+    else:
+        rate = f", {run.source_frames / run.seconds:,.0f} source frames/s" if run.seconds else ""
+        err.print(f"Retargeted {run.retargeted} clips ({run.frames:,} robot frames) in {run.seconds:.1f} s on "
+                  f"{run.workers} worker(s){rate}" + (f"; {run.resumed} from the interrupted run" if run.resumed
+                                                      else ""), highlight=False)
+        table = Table(title="retarget quality", title_justify="left")
+        for header in ("figure", "unit", "p50", "p90", "max"):
+            table.add_column(header, justify="left" if header in ("figure", "unit") else "right")
+        for figure, row in figures.items():
+            table.add_row(figure, row["unit"], *(f"{row[k]:.4g}" for k in ("p50", "p90", "max")))
+        out.print(table)
+        for file, name, reason in run.failures:
+            err.print(f"[red]failed[/red] {file} ({name}): {reason}", highlight=False)
+    if run.failures:
+        sys.exit(1)
 
 
 # ------------------------------------------------------------------------------------------------------ apply

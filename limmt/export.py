@@ -100,10 +100,7 @@ def export_clips(
     checked = fmt.write_options(options)
     if not isinstance(corpus, Corpus):
         corpus = Corpus.open(corpus)
-    if corpus.kind != "robot":
-        raise LimmtError(f"{corpus.path} is a {corpus.kind} corpus; only robot motions can be exported (retarget "
-                         f"it first)")
-    robot = corpus.robot
+    robot = corpus.robot  # a human store raises here, naming `limmt retarget`
     indices, chosen_by = _chosen(corpus, selection)
     out = Path(out)
     _check_replaceable(out)

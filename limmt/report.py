@@ -290,17 +290,18 @@ class _Report:
         """The corpus at a glance: store, clips, frames, hours, frame rates, clips and hours per source (and, in the
         summary, the clips per label value)."""
         info = self.corpus.summary()
+        robot = self.corpus.robot_name  # a human store raises here, naming `limmt retarget`
         source = self.corpus.clip_column("source")
         seconds = self.corpus.clip_column("length") / self.corpus.clip_column("fps")
         sources = {name: {"clips": int((source == name).sum()), "hours": float(seconds[source == name].sum() / 3600)}
                    for name in sorted(set(source.tolist()))}
         self.summary["overview"] = {"clips": info["clips"], "frames": info["frames"],
                                     "hours": info["duration_s"] / 3600, "fps": info["fps"], "sources": sources,
-                                    "robot": info["robot"],
+                                    "robot": robot,
                                     "labels": {grouping: dict(Counter(values.tolist()).most_common())
                                                for grouping, values in self.groupings.items() if grouping != "source"}}
         rates = ", ".join(f"{rate} fps: {count:,}" for rate, count in sorted(info["fps"].items(), key=_by_number))
-        facts = _table(None, [["store", str(self.corpus.path)], ["robot", info["robot"]], ["clips", info["clips"]],
+        facts = _table(None, [["store", str(self.corpus.path)], ["robot", robot], ["clips", info["clips"]],
                               ["frames", info["frames"]], ["hours", info["duration_s"] / 3600],
                               ["frame rates", rates or "-"]], "ll")
         by_source = _table(["source", "clips", "hours"],

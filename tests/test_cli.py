@@ -45,7 +45,7 @@ def test_import_then_info_of_the_real_files(shared_data, tmp_path):
     info = json.loads(limmt_process("corpus", "info", store, "--json").stdout)
     assert info["clips"] == 5 and info["frames"] == 7840 + 3945 + 7135 + 325 + 120
     assert info["fps"] == {"30": 4, "50": 1} and info["kind"] == "robot" and info["robot"] == "g1"
-    assert info["format_version"] == "1.0" and info["columns"] == [] and info["selections"] == []
+    assert info["format_version"] == "1.1" and info["columns"] == [] and info["selections"] == []
     assert info["duration_s"] == pytest.approx((7840 + 3945 + 7135 + 120) / 30 + 325 / 50)
     again = run("corpus", "import", shared_data / "holosoma", "--out", store, "--json")
     assert json.loads(again.output)["clips_skipped"] == 1 and Corpus.open(store).n_clips == 5
@@ -70,7 +70,7 @@ def test_user_errors_are_one_line_and_debug_shows_the_traceback(tmp_path):
     assert result.exit_code == 2 and result.stderr.count("\n") == 1
     assert result.stderr.startswith("Error: ") and "none.zarr does not exist" in result.stderr
     unknown = run("corpus", "import", tmp_path, "--out", tmp_path / "x.zarr", "--format", "bvh")
-    assert unknown.exit_code == 2 and "choose one of: beyondmimic_npz, gmr_pkl" in unknown.stderr
+    assert unknown.exit_code == 2 and "choose one of: amass_npz, beyondmimic_npz, gmr_pkl" in unknown.stderr
     debug = limmt_process("--debug", "corpus", "info", tmp_path / "none.zarr")
     assert "Traceback" in debug.stderr and "CorpusError" in debug.stderr
 
@@ -102,7 +102,8 @@ def test_validate_exit_codes(tmp_path):
 def test_plugins_json_lists_the_builtin_formats():
     rows = json.loads(run("plugins", "--json").output)
     formats = {r["name"] for r in rows if r["kind"] == "formats" and r["package"] == "limmt"}
-    assert formats == {"unitree_csv", "beyondmimic_npz", "phuma_npy", "gmr_pkl"}
+    assert formats == {"unitree_csv", "beyondmimic_npz", "phuma_npy", "gmr_pkl", "amass_npz", "lafan1_bvh",
+                       "phuma_smplx_npy"}
 
 
 def test_a_broken_entry_point_plugin_is_reported_and_the_cli_keeps_working(tmp_path):

@@ -24,15 +24,16 @@ def test_missing_paths_unknown_suffixes_and_forced_formats(tmp_path):
     (tmp_path / "sub").mkdir()
     (tmp_path / "sub" / "a.csv").write_text("1,2")
     (tmp_path / "sub" / "notes.txt").write_text("hi")
-    (tmp_path / "b.bvh").write_text("HIERARCHY")
-    found = discover([tmp_path / "sub", tmp_path / "b.bvh", tmp_path / "nope.csv", tmp_path / "sub"], REGISTRY)
+    (tmp_path / "b.fbx").write_text("Kaydara FBX")
+    found = discover([tmp_path / "sub", tmp_path / "b.fbx", tmp_path / "nope.csv", tmp_path / "sub"], REGISTRY)
     assert [p.name for p, _ in found.files] == ["a.csv"] and len(found.ignored) == 1
     reasons = {p.name: r for p, r in found.problems}
     assert reasons["nope.csv"] == "no such file or folder"
-    assert "no format reads this file" in reasons["b.bvh"] and "unitree_csv (.csv)" in reasons["b.bvh"]
+    assert "no format reads this file" in reasons["b.fbx"] and "unitree_csv (.csv)" in reasons["b.fbx"]
     forced = discover([tmp_path / "sub"], REGISTRY, format_name="gmr_pkl")
     assert forced.files == [] and len(forced.ignored) == 2  # only the forced format's suffixes are picked from folders
-    with pytest.raises(UnknownChoiceError, match="choose one of: beyondmimic_npz, gmr_pkl, phuma_npy, unitree_csv"):
+    with pytest.raises(UnknownChoiceError, match="choose one of: amass_npz, beyondmimic_npz, gmr_pkl, lafan1_bvh, "
+                                                 "phuma_npy, phuma_smplx_npy, unitree_csv"):
         discover([tmp_path], REGISTRY, format_name="bvh")
 
 

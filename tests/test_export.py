@@ -144,7 +144,7 @@ class _ReadOnly(MotionFormat):
 
 
 def test_unknown_formats_formats_without_writers_and_bad_options(corpus, tmp_path):
-    with pytest.raises(UnknownChoiceError, match="unknown format 'bvh'; choose one of: beyondmimic_npz, gmr_pkl"):
+    with pytest.raises(UnknownChoiceError, match="unknown format 'bvh'; choose one of: amass_npz, beyondmimic_npz"):
         export_clips(corpus, "bvh", tmp_path / "out")
     registry = Registry([Component("formats", "read_only", _ReadOnly(), "test", "test", "0")])
     with pytest.raises(LimmtError, match="format 'read_only' reads files but has no writer"):
@@ -179,7 +179,7 @@ def test_cli_export(corpus, tmp_path):
     summary = run(corpus.path, "--format", "gmr_pkl", "--out", tmp_path / "pkl")
     assert summary.exit_code == 0 and f"Exported 5 clips as gmr_pkl to {tmp_path / 'pkl'}" in summary.stderr
     unknown = run(corpus.path, "--format", "bvh", "--out", tmp_path / "x")
-    assert unknown.exit_code == 2 and "choose one of: beyondmimic_npz" in unknown.stderr
+    assert unknown.exit_code == 2 and "choose one of: amass_npz, beyondmimic_npz" in unknown.stderr
     csv = run(corpus.path, "--format", "unitree_csv", "--fps", "50", "--out", tmp_path / "x")
     assert csv.exit_code == 2 and "read as 30 fps" in csv.stderr
     layout = run(corpus.path, "--format", "beyondmimic_npz", "--set", "layout=beyondmimic", "--out", tmp_path / "bm")

@@ -24,7 +24,8 @@ def site(tmp_path, monkeypatch):
 
 def test_builtins_register_like_plugins():
     registry = build_plugin_manager(load_entrypoints=False).registry
-    assert registry.names("formats") == ["unitree_csv", "beyondmimic_npz", "phuma_npy", "gmr_pkl"]
+    assert registry.names("formats") == ["unitree_csv", "beyondmimic_npz", "phuma_npy", "gmr_pkl", "amass_npz",
+                                         "lafan1_bvh", "phuma_smplx_npy"]
     component = registry.get("formats", "unitree_csv")
     assert component.package == "limmt" and component.plugin == "limmt.plugins.builtin.formats"
 

@@ -4,11 +4,16 @@ import numpy as np
 import pytest
 
 from limmt.quaternion import (
+    between,
+    from_euler,
+    from_matrix,
+    from_rotation_vector,
     multiply,
     normalize_continuous,
     rotate,
     rotation_vector,
     slerp,
+    to_matrix,
     wxyz_to_xyzw,
     xyzw_to_wxyz,
 )
@@ -66,3 +71,42 @@ def test_rotation_vector_and_rotate():
     np.testing.assert_allclose(rotate(_about([0, 0, 1], np.pi / 2), np.array([1.0, 0, 0])), [0, 1, 0], atol=1e-12)
     a, b, v = _about([1, 0, 1], 0.7), _about([0, 1, 1], -1.3), np.array([0.3, -2.0, 0.5])
     np.testing.assert_allclose(rotate(multiply(a, b), v), rotate(a, rotate(b, v)), atol=1e-12)
+
+
+def _random_rotations(count: int, seed: int = 0) -> np.ndarray:
+    q = np.random.default_rng(seed).normal(size=(count, 4))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def test_rotation_vectors_matrices_and_quaternions_convert_both_ways():
+    q = _random_rotations(200)
+    q[0] = [1.0, 0, 0, 0]
+    q[1] = [0.0, 1.0, 0, 0]  # half turns: the matrix's trace is -1
+    same = np.abs(np.sum(from_rotation_vector(rotation_vector(q)) * q, axis=1))
+    np.testing.assert_allclose(same, 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.sum(from_matrix(to_matrix(q)) * q, axis=1)), 1.0, atol=1e-12)
+    assert np.all(from_matrix(to_matrix(q))[:, 0] >= 0)
+    np.testing.assert_allclose(from_rotation_vector(np.zeros(3)), [1, 0, 0, 0])
+
+
+def test_euler_angles_compose_in_the_order_given():
+    angles = np.array([0.3, -0.8, 1.2])
+    c, s = np.cos(angles), np.sin(angles)
+    rz = np.array([[c[0], -s[0], 0], [s[0], c[0], 0], [0, 0, 1]])
+    ry = np.array([[c[1], 0, s[1]], [0, 1, 0], [-s[1], 0, c[1]]])
+    rx = np.array([[1, 0, 0], [0, c[2], -s[2]], [0, s[2], c[2]]])
+    np.testing.assert_allclose(to_matrix(from_euler(angles, "ZYX")), rz @ ry @ rx, atol=1e-12)
+    np.testing.assert_allclose(to_matrix(from_euler(angles[::-1], "xyz")), rx @ ry @ rz, atol=1e-12)
+
+
+def test_between_turns_one_direction_onto_another_the_short_way():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(50, 3)), rng.normal(size=(50, 3)) * 3.0
+    q = between(a, b)
+    np.testing.assert_allclose(rotate(q, a / np.linalg.norm(a, axis=1, keepdims=True)),
+                               b / np.linalg.norm(b, axis=1, keepdims=True), atol=1e-12)
+    angle = np.linalg.norm(rotation_vector(q), axis=1)
+    cosine = np.sum(a * b, axis=1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1)
+    np.testing.assert_allclose(angle, np.arccos(cosine), atol=1e-9)  # no twist beyond the angle between them
+    opposite = between(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -2.0]))
+    np.testing.assert_allclose(rotate(opposite, np.array([0.0, 0.0, 1.0])), [0, 0, -1], atol=1e-12)

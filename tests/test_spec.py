@@ -211,7 +211,8 @@ def test_unknown_format_names_the_registered_ones(registry: Registry, tmp_path: 
     assert found == [(3, 49, f"unknown format 'csv'; choose one of: {formats}")]
     assert "unitree_csv" in formats
     export = problems("corpus: {store: s}\nexport:\n  - {type: csv, out: o}\n", registry, tmp_path)
-    assert export == [(3, 12, f"unknown format 'csv'; choose one of: {', '.join(sorted(registry.names('formats')))}")]
+    writers = ", ".join(sorted(c.name for c in registry.components("formats") if c.obj.can_write))
+    assert export == [(3, 12, f"unknown format 'csv'; choose one of: {writers}")]  # human formats only read
 
 
 def test_missing_file_is_a_limmt_error_naming_it(registry: Registry, tmp_path: Path) -> None:

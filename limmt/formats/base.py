@@ -6,13 +6,17 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from limmt.errors import LimmtError, MotionFileError
 from limmt.formats.clip import Clip, resample_clip, robot_clip
 from limmt.robot import RobotSpec
+
+if TYPE_CHECKING:
+    from limmt.retarget.body_model import BodyModels
+    from limmt.retarget.human import HumanMotion
 
 
 class WriteOptions(BaseModel):
@@ -57,6 +61,8 @@ class MotionFormat(ABC):
 
     name: ClassVar[str]
     suffixes: ClassVar[tuple[str, ...]]
+    kind: ClassVar[str] = "robot"
+    """``"robot"``: files of robot motion, read into clips; ``"human"``: human motion (:class:`HumanFormat`)."""
     description: ClassVar[str] = ""
     version: ClassVar[str] = "1"
     WriteOptions: ClassVar[type[WriteOptions]] = WriteOptions
@@ -127,6 +133,34 @@ class MotionFormat(ABC):
             The names of the files written (none by default).
         """
         return []
+
+
+class HumanFormat(MotionFormat):
+    """A reader of human motion (AMASS, LaFAN1 BVH, PHUMA SMPL-X): the files hold a human skeleton's motion, which
+    becomes robot motion only by retargeting. Subclasses implement :meth:`read_human`."""
+
+    kind: ClassVar[str] = "human"
+
+    @abstractmethod
+    def read_human(self, path: Path, body_models: BodyModels | None = None) -> list[HumanMotion]:
+        """The human clips in ``path``, in limmt's world (z up, m).
+
+        Args:
+            body_models: licensed SMPL-family model files for subjects' exact rest joints (``--body-model DIR``);
+                formats without a body model ignore it.
+
+        Raises:
+            MotionFileError: naming the file and what is wrong with it.
+        """
+
+    def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
+        """Refuses: human motion has no robot joint angles until it is retargeted.
+
+        Raises:
+            MotionFileError: always, saying so (a ``LimmtError``, reported per file by an import).
+        """
+        raise MotionFileError(path, f"holds human motion ({self.name}), not {robot.name} motion: retarget it first "
+                                    f"(limmt retarget)")
 
 
 def clip_from_file(path: Path, robot: RobotSpec, **parts: Any) -> Clip:

@@ -67,10 +67,20 @@ class Clip:
     @property
     def content_id(self) -> str:
         """A stable id from the motion itself (fps and float32 qpos bytes): the same motion always gets the same id."""
-        digest = hashlib.blake2b(digest_size=8)
-        digest.update(np.float64(self.fps).tobytes())
-        digest.update(self.qpos.tobytes())
-        return digest.hexdigest()
+        return motion_id(self.fps, self.qpos)
+
+
+def motion_id(fps: float, frames: np.ndarray) -> str:
+    """The ``clip_id`` of a motion: a 16-hex-digit hash of its fps and the bytes of its stored frames.
+
+    Args:
+        fps: frames per second.
+        frames: (T, W) C-contiguous float32, the rows the corpus stores (a robot's qpos, a human's joints).
+    """
+    digest = hashlib.blake2b(digest_size=8)
+    digest.update(np.float64(fps).tobytes())
+    digest.update(frames.tobytes())
+    return digest.hexdigest()
 
 
 def robot_clip(

@@ -1,15 +1,29 @@
 """The limmt corpus: one Zarr v3 store per corpus, every clip's frames back to back.
 
-Layout (format 1.0)::
+A store holds one kind of motion: ``robot`` clips (MuJoCo qpos of one robot), or ``human`` motion before
+retargeting (global joint poses on one named skeleton, as the human readers give it). Layout (format 1.1)::
 
-    zarr.json              attrs: format, format_version, kind, robot {name, joint_names}, n_clips, n_frames,
-                           stats {duration_s, fps, sources}, columns {path: ...}, selections {name: ...},
-                           provenance [...]
-    frames/qpos            (F, 7 + ndof) float32, chunked along frames only, sharded, Blosc-LZ4 with byte shuffle
+    zarr.json              attrs: format, format_version, kind, n_clips, n_frames, stats {duration_s, fps, sources},
+                           columns {path: ...}, selections {name: ...}, provenance [...], and
+                             robot:  robot {name, joint_names}
+                             human:  skeleton {name, joints (J,), parents (J,), offsets (J, 3) m}
+    frames/qpos            robot: (F, 7 + ndof) float32: root x,y,z (m), root quaternion w,x,y,z, joint angles (rad)
+    frames/joints          human: (F, 7·J) float32: per joint, in skeleton order, its global position x,y,z (m, z up)
+                           then its global orientation w,x,y,z
+                           (either one chunked along frames only, sharded, Blosc-LZ4 with byte shuffle)
     clips/<column>         (N,) one row per clip: clip_id, name, source, split, file, fps, start, length,
-                           missing_joints
+                           missing_joints ("" in a human store)
+    clips/height           human: (N,) float64 the subject's standing height, m; NaN when unknown
+    clips/gender           human: (N,) male, female, neutral or ""
+    clips/betas            human: (N, 16) float64 SMPL-family shape coefficients, zero-padded to 16 (all zero for
+                           a subject without any); read back as all 16
     <group>/.../<name>     derived per-clip columns, (N,) or (N, D), e.g. scores/physics/s_phy, embeddings/pae
     selections/<name>      sorted clip indices
+
+A human clip's fps is its source's. Its clip_id hashes its fps and stored frames, as a robot clip's does. Every clip of
+a human store has the skeleton's joints and parents; the rest offsets are the skeleton's the store was created with,
+and a subject's own proportions live in its positions and betas. Robot operations (robot clips, replay, scoring,
+export) refuse a human store, naming ``limmt retarget``.
 
 ``n_clips`` and ``n_frames`` in the root attributes are the commit point: a writer first writes frames and clip rows
 past the committed end, then moves the counts (with ``stats``, in the same atomic rewrite of the root ``zarr.json``).
@@ -19,6 +33,7 @@ arrays likewise count once the root index (``columns``, ``selections``) lists th
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -34,7 +49,7 @@ from zarr.codecs import BloscCodec
 
 import limmt
 from limmt.errors import CorpusError, LimmtError
-from limmt.formats.clip import Clip
+from limmt.formats.clip import Clip, motion_id
 from limmt.formats.lock import WriterLock
 from limmt.formats.metadata import (
     FORMAT,
@@ -47,6 +62,8 @@ from limmt.formats.metadata import (
 )
 from limmt.formats.producer import Producer
 from limmt.formats.shards import frame_reader
+from limmt.quaternion import NORM_TOLERANCE
+from limmt.retarget.human import HumanMotion, Skeleton
 from limmt.robot import RobotSpec, load_robot
 
 FRAME_CHUNK = 8192
@@ -68,7 +85,30 @@ CLIP_COLUMNS: dict[str, Any] = {
     "length": np.int64,
     "missing_joints": STRING,
 }
-"""The columns of ``clips/``, each (N,)."""
+"""The columns of ``clips/`` in every store, each (N,)."""
+
+BETAS = 16
+"""Shape coefficients kept per human clip: SMPL-X's 16 as AMASS and PHUMA give them (SMPL's 10 are zero-padded)."""
+HUMAN_COLUMNS: dict[str, tuple[Any, tuple[int, ...]]] = {
+    "height": (np.float64, ()),
+    "gender": (STRING, ()),
+    "betas": (np.float64, (BETAS,)),
+}
+"""The further ``clips/`` columns of a human store: name -> (dtype, shape of one row)."""
+
+FRAME_ARRAYS = {"robot": "frames/qpos", "human": "frames/joints"}
+"""The frames array of each kind of store."""
+HUMAN_JOINT_WIDTH = 7
+"""Columns per joint in ``frames/joints``: position x,y,z then quaternion w,x,y,z."""
+_LABELS = {"robot": ("name", "fps", "source", "split", "file", "missing_joints"),
+           "human": ("name", "fps", "source", "file", "height", "gender")}
+"""The scalar clip columns a read of each kind builds its motions from."""
+
+
+def clip_columns(kind: str) -> dict[str, tuple[Any, tuple[int, ...]]]:
+    """The ``clips/`` columns of a store of ``kind``: name -> (dtype, shape of one row)."""
+    columns = {name: (dtype, ()) for name, dtype in CLIP_COLUMNS.items()}
+    return {**columns, **HUMAN_COLUMNS} if kind == "human" else columns
 
 # LZ4 rather than zstd: on real G1 motion (the LaFAN1 retargets; float32 with noisy low mantissa bits) zstd stored
 # 86.3 % of the raw bytes against LZ4's 87.7 %, but decoded 8x slower, costing each random clip read ~0.8 ms and a
@@ -100,36 +140,63 @@ class Corpus:
 
     def __init__(self, path: Path, root: zarr.Group) -> None:
         self.path = path
-        self._root = root
         self._lock = WriterLock(path)
         self._columns: dict[str, np.ndarray] = {}
-        self._label_lists: dict[str, list[Any]] | None = None
+        self._bind(root)
+
+    def _bind(self, root: zarr.Group) -> None:
+        self._root = root
         self._attrs: dict[str, Any] = dict(root.attrs)
         # Held, not looked up per read: each lookup re-reads the array's metadata from the store.
-        self._frames: zarr.Array = root["frames/qpos"]
+        self._frames: zarr.Array = root[FRAME_ARRAYS[self.kind]]
         self._reader = frame_reader(self._frames)
+        self._skeleton: Skeleton | None = None
+        self._forget_columns()
 
     # ----------------------------------------------------------------------------------------------- opening
 
     @classmethod
     def create(cls, path: str | Path, robot: RobotSpec, *, provenance: dict[str, Any] | None = None) -> Corpus:
         """Create an empty robot corpus at ``path``, which must not exist yet."""
+        return cls._create(path, "robot", robot.nq, {"name": robot.name, "joint_names": list(robot.joint_names)},
+                           provenance)
+
+    @classmethod
+    def create_human(cls, path: str | Path, skeleton: Skeleton, *,
+                     provenance: dict[str, Any] | None = None) -> Corpus:
+        """Create an empty human corpus at ``path`` (which must not exist yet) for motion on ``skeleton``.
+
+        Raises:
+            LimmtError: for a malformed skeleton (see :func:`skeleton_problems`).
+        """
+        attrs = {"name": skeleton.name, "joints": list(skeleton.joints),
+                 "parents": np.asarray(skeleton.parents).tolist(), "offsets": np.asarray(skeleton.offsets).tolist()}
+        problems = skeleton_problems(attrs)
+        if problems:
+            raise LimmtError(f"cannot create {path}: {'; '.join(problems)}")
+        return cls._create(path, "human", HUMAN_JOINT_WIDTH * len(skeleton.joints), attrs, provenance)
+
+    @classmethod
+    def _create(cls, path: str | Path, kind: str, width: int, subject: dict[str, Any],
+                provenance: dict[str, Any] | None) -> Corpus:
+        """An empty store of ``kind`` with frames ``width`` columns wide; ``subject`` is its ``robot`` or
+        ``skeleton`` attribute."""
         path = Path(path)
         if path.exists():
             raise CorpusError(f"{path} already exists; open it to append, or choose a new path")
         with WriterLock(path):
             root = zarr.open_group(path, mode="w-", zarr_format=3)
             root.create_array(
-                "frames/qpos", shape=(0, robot.nq), dtype=np.float32, chunks=(FRAME_CHUNK, robot.nq),
-                shards=(FRAMES_PER_SHARD, robot.nq), compressors=_CODEC,
+                FRAME_ARRAYS[kind], shape=(0, width), dtype=np.float32, chunks=(FRAME_CHUNK, width),
+                shards=(FRAMES_PER_SHARD, width), compressors=_CODEC,
             )
-            for name, dtype in CLIP_COLUMNS.items():
-                _create_column(root, f"clips/{name}", (0,), dtype)
+            for name, (dtype, row) in clip_columns(kind).items():
+                _create_column(root, f"clips/{name}", (0, *row), dtype)
             root.attrs.put({
                 "format": FORMAT,
                 "format_version": FORMAT_VERSION,
-                "kind": "robot",
-                "robot": {"name": robot.name, "joint_names": list(robot.joint_names)},
+                "kind": kind,
+                "skeleton" if kind == "human" else "robot": subject,
                 "n_clips": 0,
                 "n_frames": 0,
                 "stats": empty_stats(),
@@ -194,11 +261,7 @@ class Corpus:
 
     def refresh(self) -> None:
         """Re-read the root attributes and forget cached columns (another writer may have committed)."""
-        self._root = zarr.open_group(self.path, mode="r+" if not self._root.read_only else "r", zarr_format=3)
-        self._attrs = dict(self._root.attrs)
-        self._frames = self._root["frames/qpos"]
-        self._reader = frame_reader(self._frames)
-        self._forget_columns()
+        self._bind(zarr.open_group(self.path, mode="r+" if not self._root.read_only else "r", zarr_format=3))
 
     @property
     def attrs(self) -> dict[str, Any]:
@@ -210,15 +273,38 @@ class Corpus:
 
     @property
     def kind(self) -> str:
+        """``robot`` or ``human``: what the store's frames hold."""
         return str(self._attrs["kind"])
+
+    def _require_kind(self, kind: str) -> None:
+        if self.kind == kind:
+            return
+        if self.kind == "human":
+            raise CorpusError(f"{self.path} holds human motion ({self._attrs['skeleton']['name']} skeleton), not "
+                              f"robot clips; retarget it to a robot store with `limmt retarget` first")
+        raise CorpusError(f"{self.path} holds robot clips ({self.robot_name}), not human motion")
 
     @property
     def robot_name(self) -> str:
+        self._require_kind("robot")
         return str(self._attrs["robot"]["name"])
 
     @property
     def joint_names(self) -> list[str]:
+        """The robot's joint names in qpos order (a robot store's)."""
+        self._require_kind("robot")
         return list(self._attrs["robot"]["joint_names"])
+
+    @property
+    def skeleton(self) -> Skeleton:
+        """The skeleton of a human store's motion, with the rest offsets it was created with."""
+        self._require_kind("human")
+        if self._skeleton is None:
+            attrs = self._attrs["skeleton"]
+            self._skeleton = Skeleton(name=attrs["name"], joints=tuple(attrs["joints"]),
+                                      parents=np.asarray(attrs["parents"], dtype=np.int64),
+                                      offsets=np.asarray(attrs["offsets"], dtype=np.float64).reshape(-1, 3))
+        return self._skeleton
 
     @property
     def robot(self) -> RobotSpec:
@@ -248,8 +334,9 @@ class Corpus:
 
     def clip_column(self, name: str) -> np.ndarray:
         """One ``clips/`` column, (N,), read once and cached."""
-        if name not in CLIP_COLUMNS:
-            raise LimmtError(f"unknown clip column {name!r}; choose one of: {', '.join(CLIP_COLUMNS)}")
+        columns = clip_columns(self.kind)
+        if name not in columns:
+            raise LimmtError(f"unknown clip column {name!r}; choose one of: {', '.join(columns)}")
         if name not in self._columns:
             self._columns[name] = self._root[f"clips/{name}"][: self.n_clips]
         return self._columns[name]
@@ -277,11 +364,13 @@ class Corpus:
 
     @property
     def frames(self) -> zarr.Array:
-        """The raw (F', nq) float32 qpos array; rows past ``n_frames`` belong to no clip (an unfinished write)."""
+        """The raw float32 frames array: (F', nq) qpos in a robot store, (F', 7·J) joints in a human one (see the
+        module docstring); rows past ``n_frames`` belong to no clip (an unfinished write)."""
         return self._frames
 
     def read_frames(self, lo: int, hi: int) -> np.ndarray:
-        """(hi - lo, nq) float32 qpos rows ``lo`` to ``hi`` (straight from the shard files when the store is local)."""
+        """(hi - lo, width) float32 frame rows ``lo`` to ``hi`` (straight from the shard files when the store is
+        local)."""
         if not 0 <= lo <= hi <= self.n_frames:
             raise LimmtError(f"{self.path}: frames {lo}..{hi} are outside the corpus's {self.n_frames} frames")
         return self._reader.read(lo, hi) if self._reader is not None else self._frames[lo:hi]
@@ -293,8 +382,7 @@ class Corpus:
     def _labels(self) -> dict[str, list[Any]]:
         """The label columns as Python lists, made once: building a clip then costs no numpy scalar conversions."""
         if self._label_lists is None:
-            names = ("name", "fps", "source", "split", "file", "missing_joints")
-            self._label_lists = {name: self.clip_column(name).tolist() for name in names}
+            self._label_lists = {name: self.clip_column(name).tolist() for name in _LABELS[self.kind]}
         return self._label_lists
 
     def _clip_at(self, index: int, qpos: np.ndarray) -> Clip:
@@ -304,24 +392,60 @@ class Corpus:
                            labels["split"][index], labels["file"][index],
                            tuple(missing.split(",")) if missing else ())
 
-    def read_clip(self, clip: str | int) -> Clip:
-        """One clip, by index, clip_id or name."""
-        index = self.index_of(clip)
+    def _human_at(self, index: int, frames: np.ndarray) -> HumanMotion:
+        labels = self._labels()
+        joints = frames.reshape(frames.shape[0], -1, HUMAN_JOINT_WIDTH)
+        height = labels["height"][index]
+        return HumanMotion(skeleton=self.skeleton, positions=np.ascontiguousarray(joints[..., :3]),
+                           rotations=np.ascontiguousarray(joints[..., 3:]), fps=labels["fps"][index],
+                           name=labels["name"][index], source=labels["source"][index], file=labels["file"][index],
+                           height=None if math.isnan(height) else height,
+                           betas=self.clip_column("betas")[index].copy(), gender=labels["gender"][index])
+
+    def _frames_of(self, index: int) -> np.ndarray:
         start = int(self.clip_column("start")[index])
-        length = int(self.clip_column("length")[index])
-        return self._clip_at(index, self.read_frames(start, start + length))
+        return self.read_frames(start, start + int(self.clip_column("length")[index]))
+
+    def read_clip(self, clip: str | int) -> Clip:
+        """One robot clip, by index, clip_id or name."""
+        self._require_kind("robot")
+        index = self.index_of(clip)
+        return self._clip_at(index, self._frames_of(index))
 
     def read_clips(self, indices: Sequence[int] | np.ndarray) -> list[Clip]:
-        """Many clips by index, in the order given; neighbouring clips are fetched in one read."""
+        """Many robot clips by index, in the order given; neighbouring clips are fetched in one read."""
         return list(self.iter_clips(indices))
 
     def iter_clips(self, indices: Sequence[int] | np.ndarray | None = None,
                    block_frames: int = FRAMES_PER_SHARD) -> Iterator[Clip]:
-        """Yield clips (all, or ``indices`` in the order given), reading frames in blocks of about ``block_frames``.
+        """Yield robot clips (all, or ``indices`` in the order given), reading frames in blocks of about
+        ``block_frames``.
 
         Clips whose frames lie close together are served from one read, so a full pass decodes each chunk once; the
         next block is read in the background while the clips of the current one are handed out.
         """
+        self._require_kind("robot")
+        clip_at = self._clip_at
+        return (clip_at(index, frames) for index, frames in self._iter_frames(indices, block_frames))
+
+    def read_human(self, clip: str | int) -> HumanMotion:
+        """One clip of a human store, by index, clip_id or name: positions (T, J, 3) and rotations (T, J, 4) as
+        float32, ``height`` None where unknown, ``betas`` all 16 stored (zero-padded)."""
+        self._require_kind("human")
+        index = self.index_of(clip)
+        return self._human_at(index, self._frames_of(index))
+
+    def iter_human(self, indices: Sequence[int] | np.ndarray | None = None,
+                   block_frames: int = FRAMES_PER_SHARD) -> Iterator[HumanMotion]:
+        """Yield the clips of a human store (all, or ``indices`` in the order given) as :meth:`read_human` gives
+        them, reading frames as :meth:`iter_clips` does."""
+        self._require_kind("human")
+        human_at = self._human_at
+        return (human_at(index, frames) for index, frames in self._iter_frames(indices, block_frames))
+
+    def _iter_frames(self, indices: Sequence[int] | np.ndarray | None,
+                     block_frames: int) -> Iterator[tuple[int, np.ndarray]]:
+        """(index, (T, width) frames) of each clip, all or ``indices`` in order: see :meth:`iter_clips`."""
         order = np.arange(self.n_clips) if indices is None else np.asarray(indices, dtype=np.int64)
         if order.size and (order.min() < 0 or order.max() >= self.n_clips):
             raise LimmtError(f"{self.path}: clip index out of range (the corpus has {self.n_clips} clips)")
@@ -337,7 +461,6 @@ class Corpus:
             blocks.append((i, j))
             i = j
         order_list = order.tolist()
-        clip_at = self._clip_at
 
         def read(block: tuple[int, int]) -> tuple[int, np.ndarray]:
             first, last = block
@@ -350,7 +473,7 @@ class Corpus:
                 lo, frames = pending.result()
                 pending = prefetch.submit(read, blocks[number + 1]) if number + 1 < len(blocks) else None
                 for k in range(first, last):
-                    yield clip_at(order_list[k], frames[starts[k] - lo : ends[k] - lo])
+                    yield order_list[k], frames[starts[k] - lo : ends[k] - lo]
 
     # ----------------------------------------------------------------------------------------------- writing
 
@@ -472,7 +595,8 @@ class Corpus:
 
 
 class CorpusWriter:
-    """Appends clips to a corpus in shard-sized writes, committing after each; see the module docstring.
+    """Appends clips to a corpus in shard-sized writes, committing after each; see the module docstring. A robot
+    store takes :class:`Clip` objects, a human store :class:`HumanMotion` ones.
 
     Leaving the ``with`` block commits what was appended, also when the block raised (so an interrupted import keeps
     every clip it finished); call :meth:`abort` first to drop everything this writer added instead.
@@ -488,7 +612,9 @@ class CorpusWriter:
         corpus._lock.acquire()
         try:
             corpus.refresh()
-            self._nq = corpus.frames.shape[1]
+            self._kind = corpus.kind
+            self._width = corpus.frames.shape[1]
+            self._columns = clip_columns(self._kind)
             # Write whole shards (the store's own, whatever this version's default): a partial one costs a
             # read-modify-write of the shard file.
             self._shard = corpus.frames.shards[0]
@@ -508,30 +634,85 @@ class CorpusWriter:
         self._open = True
         return self
 
-    def append(self, clip: Clip) -> bool:
-        """Append a clip; returns ``False`` (and stores nothing) when the store already holds the same motion."""
+    def append(self, motion: Clip | HumanMotion, *, split: str | None = None) -> bool:
+        """Append a robot clip to a robot store, or a human motion to a human store; returns ``False`` (and stores
+        nothing) when the store already holds the same motion.
+
+        Args:
+            split: the split label to store; None: the clip's own ``split``, or ``train`` for a HumanMotion (which
+                carries none).
+
+        Raises:
+            CorpusError: for a motion of the other kind than the store's.
+            LimmtError: for one that does not fit the store: another qpos width, another skeleton, arrays of the
+                wrong shape, non-finite values, non-unit quaternions, more than 16 betas.
+        """
         if not self._open:
             raise CorpusError("append() outside the writer's `with` block")
-        if clip.qpos.shape[1] != self._nq:
-            raise LimmtError(f"clip {clip.name!r} has {clip.qpos.shape[1]} qpos columns; the corpus "
-                             f"{self.corpus.path} stores {self._nq}")
-        clip_id = clip.content_id
+        kind = "human" if isinstance(motion, HumanMotion) else "robot"
+        if kind != self._kind:
+            maker = "Corpus.create_human" if kind == "human" else "Corpus.create"
+            raise CorpusError(f"cannot append {kind} motion {motion.name!r} to {self.corpus.path}: the store holds "
+                              f"{self._kind} motion; {kind} motion goes into a {kind} store ({maker})")
+        frames, row = self._human_row(motion) if isinstance(motion, HumanMotion) else self._robot_row(motion)
+        clip_id = motion_id(row["fps"], frames)
         if clip_id in self._known_ids:
             self.skipped += 1
             return False
         self._known_ids.add(clip_id)
-        self._rows.append({
-            "clip_id": clip_id, "name": clip.name, "source": clip.source, "split": clip.split, "file": clip.file,
-            "fps": clip.fps, "start": self._end, "length": clip.length,
-            "missing_joints": ",".join(clip.missing_joints),
-        })
-        self._buffer.append(clip.qpos)
-        self._end += clip.length
+        row.update(clip_id=clip_id, start=self._end, length=frames.shape[0])
+        if split is not None:
+            row["split"] = split
+        self._rows.append(row)
+        self._buffer.append(frames)
+        self._end += frames.shape[0]
         self.added += 1
         boundary = self._end - self._end % self._shard
         if boundary > self._written:
             self._write_frames(boundary)
         return True
+
+    def _robot_row(self, clip: Clip) -> tuple[np.ndarray, dict[str, Any]]:
+        """The (T, nq) frames and the clip row (less clip_id, start and length) of a robot clip."""
+        if clip.qpos.shape[1] != self._width:
+            raise LimmtError(f"clip {clip.name!r} has {clip.qpos.shape[1]} qpos columns; the corpus "
+                             f"{self.corpus.path} stores {self._width}")
+        return clip.qpos, {"name": clip.name, "source": clip.source, "split": clip.split, "file": clip.file,
+                           "fps": clip.fps, "missing_joints": ",".join(clip.missing_joints)}
+
+    def _human_row(self, motion: HumanMotion) -> tuple[np.ndarray, dict[str, Any]]:
+        """The (T, 7·J) frames and the clip row (less clip_id, start and length) of a human motion, checked as
+        ``limmt corpus validate`` would check it in the store."""
+        skeleton, theirs = self.corpus.skeleton, motion.skeleton
+        where = f"human motion {motion.name!r}"
+        if (theirs.name, tuple(theirs.joints)) != (skeleton.name, skeleton.joints) or not np.array_equal(
+                theirs.parents, skeleton.parents):
+            raise LimmtError(f"{where} is on skeleton {theirs.name!r} ({len(theirs.joints)} joints); the corpus "
+                             f"{self.corpus.path} holds skeleton {skeleton.name!r} ({len(skeleton.joints)} joints), "
+                             f"and a clip must match its name, joints and parents")
+        joints = len(skeleton.joints)
+        positions = np.asarray(motion.positions, dtype=np.float32)
+        rotations = np.asarray(motion.rotations, dtype=np.float32)
+        length = positions.shape[0] if positions.ndim else 0
+        if length == 0 or positions.shape != (length, joints, 3) or rotations.shape != (length, joints, 4):
+            raise LimmtError(f"{where}: positions must be (T, {joints}, 3) and rotations (T, {joints}, 4) with T >= 1, "
+                             f"got {positions.shape} and {rotations.shape}")
+        if not (math.isfinite(motion.fps) and motion.fps > 0):
+            raise LimmtError(f"{where}: fps must be positive, got {motion.fps}")
+        frames = np.concatenate([positions, rotations], axis=2).reshape(length, HUMAN_JOINT_WIDTH * joints)
+        if not np.isfinite(frames).all():
+            raise LimmtError(f"{where} has non-finite positions or rotations")
+        if np.any(np.abs(np.linalg.norm(rotations, axis=2) - 1.0) > NORM_TOLERANCE):
+            raise LimmtError(f"{where} has non-unit rotation quaternions")
+        betas = np.asarray(motion.betas, dtype=np.float64)
+        if betas.ndim != 1 or betas.size > BETAS or not np.isfinite(betas).all():
+            raise LimmtError(f"{where}: betas must be at most {BETAS} finite numbers, got shape {betas.shape}")
+        height = math.nan if motion.height is None else float(motion.height)
+        if not (math.isnan(height) or height > 0):
+            raise LimmtError(f"{where}: height must be positive (or None when unknown), got {motion.height}")
+        return frames, {"name": motion.name, "source": motion.source, "split": "train", "file": motion.file,
+                        "fps": float(motion.fps), "missing_joints": "", "height": height, "gender": motion.gender,
+                        "betas": np.pad(betas, (0, BETAS - betas.size))}
 
     def _write_frames(self, upto: int) -> None:
         """Write buffered frames up to absolute frame ``upto`` and commit the clips that now lie on disk."""
@@ -539,7 +720,7 @@ class CorpusWriter:
         data = np.concatenate(self._buffer) if len(self._buffer) > 1 else self._buffer[0]
         count = upto - self._written
         if frames.shape[0] < upto:
-            frames.resize((upto, self._nq))
+            frames.resize((upto, self._width))
         frames[self._written : upto] = data[:count]
         self._written = upto
         self._buffer = [data[count:]] if count < data.shape[0] else []
@@ -551,9 +732,9 @@ class CorpusWriter:
     def _commit_rows(self, rows: list[dict[str, Any]]) -> None:
         root = self.corpus._root
         first = self.corpus.n_clips
-        for name, dtype in CLIP_COLUMNS.items():
+        for name, (dtype, shape) in self._columns.items():
             array = root[f"clips/{name}"]
-            array.resize((first + len(rows),))
+            array.resize((first + len(rows), *shape))
             array[first:] = np.array([row[name] for row in rows], dtype=dtype)
         last = rows[-1]
         self.corpus._commit(n_clips=first + len(rows), n_frames=last["start"] + last["length"],
@@ -571,10 +752,10 @@ class CorpusWriter:
         """Cut arrays back to the committed counts, discarding anything an interrupted writer left past them."""
         root, corpus = self.corpus._root, self.corpus
         if corpus.frames.shape[0] != corpus.n_frames:
-            corpus.frames.resize((corpus.n_frames, self._nq))
-        for name in CLIP_COLUMNS:
+            corpus.frames.resize((corpus.n_frames, self._width))
+        for name, (_, shape) in self._columns.items():
             if root[f"clips/{name}"].shape[0] != corpus.n_clips:
-                root[f"clips/{name}"].resize((corpus.n_clips,))
+                root[f"clips/{name}"].resize((corpus.n_clips, *shape))
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
@@ -605,6 +786,28 @@ def _create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: A
             path, shape=shape, dtype=str if is_string else dtype, chunks=chunks, overwrite=overwrite,
             compressors=None if is_string else _CODEC, attributes=attributes,
         )
+
+
+def skeleton_problems(skeleton: Mapping[str, Any]) -> list[str]:
+    """What is wrong with a skeleton in its stored form (``{name, joints, parents, offsets}``, JSON lists), one
+    sentence each; empty when it is sound: unique joint names, one parent index per joint with the root (joint 0) at
+    -1 and each parent before its child, and one finite (x, y, z) offset per joint."""
+    name, joints = skeleton.get("name"), list(skeleton.get("joints", []))
+    parents, offsets = list(skeleton.get("parents", [])), np.asarray(skeleton.get("offsets", []), dtype=np.float64)
+    where = f"skeleton {name!r}"
+    if not joints:
+        return [f"{where} has no joints"]
+    problems = []
+    if len(set(joints)) != len(joints):
+        problems.append(f"{where} names a joint twice")
+    if len(parents) != len(joints) or offsets.shape != (len(joints), 3):
+        problems.append(f"{where} has {len(joints)} joints but {len(parents)} parents and offsets of shape "
+                        f"{offsets.shape} (expected ({len(joints)}, 3))")
+    elif parents[0] != -1 or any(not 0 <= parent < i for i, parent in enumerate(parents[1:], start=1)):
+        problems.append(f"{where}: the root (joint 0) must have parent -1 and every other joint a parent before it")
+    elif not np.isfinite(offsets).all():
+        problems.append(f"{where} has non-finite offsets")
+    return problems
 
 
 def _is_name(part: str) -> bool:

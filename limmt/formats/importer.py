@@ -1,15 +1,23 @@
-"""Importing motion files into a corpus: every readable clip is appended, every bad file reported and skipped."""
+"""Importing motion files into a corpus: every readable clip is appended, every bad file reported and skipped.
+
+Formats of ``kind`` ``human`` (default ``robot``) give :class:`~limmt.retarget.human.HumanMotion` through
+``read_human(path)`` and fill a human store; the others give robot clips through ``read(path, robot)``. One import
+takes files of one kind, into a store of that kind.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from limmt.errors import LimmtError, MotionFileError
-from limmt.formats.corpus import Corpus
+from limmt.formats.base import MotionFormat
+from limmt.formats.corpus import Corpus, CorpusWriter
 from limmt.formats.discover import discover
+from limmt.formats.metadata import read_root_attrs
 from limmt.plugins.registry import Registry
 from limmt.robot import RobotSpec
 
@@ -52,15 +60,18 @@ def import_files(
     provenance: dict[str, Any] | None = None,
     on_file: Callable[[Path, int, int], None] | None = None,
 ) -> ImportReport:
-    """Read every motion file under ``paths`` and append its clips to ``store`` (created when missing).
+    """Read every motion file under ``paths`` and append its clips to ``store`` (created when missing: a robot store
+    for ``robot`` up front, a human store at the first motion read, on that motion's skeleton).
 
     Args:
+        robot: the robot of robot clips (unused for human files).
         source: the dataset label of the clips; defaults to each file's format name.
         strict: stop at the first bad file and leave the store exactly as it was before this import.
         on_file: called after each file with (path, files done, files total), for progress display.
 
     Raises:
-        LimmtError: in strict mode, for the first bad file (nothing of this import is kept).
+        LimmtError: for files of both kinds, or of another kind than the store's (before anything is read); in strict
+            mode, for the first bad file (nothing of this import is kept).
     """
     found = discover(paths, registry, format_name)
     report = ImportReport(store=str(store), files=len(found.files), ignored=len(found.ignored),
@@ -69,22 +80,61 @@ def import_files(
         raise LimmtError(f"{report.failures[0][0]}: {report.failures[0][1]}")
     if not found.files:
         return report
-    corpus = Corpus.open_or_create(store, robot, provenance=provenance)
-    with corpus.writer(provenance=provenance) as writer:
-        start_frames = corpus.n_frames
+    kind = _kind_of(found.files, store)
+    with ExitStack() as stack:
+        writer: CorpusWriter | None = None
+        if kind == "robot" or Path(store).exists():
+            corpus = (Corpus.open_or_create(store, robot, provenance=provenance) if kind == "robot"
+                      else Corpus.open(store, writable=True))
+            writer = stack.enter_context(corpus.writer(provenance=provenance))
+        start_frames = writer.corpus.n_frames if writer is not None else 0
         for done, (path, fmt) in enumerate(found.files, start=1):
             try:
-                clips = fmt.read(path, robot)
+                motions = fmt.read_human(path) if kind == "human" else fmt.read(path, robot)
             except MotionFileError as error:
                 if strict:
-                    writer.abort()
+                    if writer is not None:
+                        writer.abort()
                     raise
                 report.failures.append((str(path), error.reason))
             else:
-                for clip in clips:
-                    writer.append(replace(clip, source=source or fmt.name, split=split))
+                for motion in motions:
+                    if writer is None:  # a new human store, on the skeleton of its first motion
+                        writer = stack.enter_context(
+                            Corpus.create_human(store, motion.skeleton, provenance=provenance).writer(
+                                provenance=provenance))
+                    writer.append(replace(motion, source=source or fmt.name), split=split)
             if on_file is not None:
                 on_file(path, done, len(found.files))
-    report.clips_added, report.clips_skipped = writer.added, writer.skipped
-    report.frames_added = corpus.n_frames - start_frames
+    if writer is not None:
+        report.clips_added, report.clips_skipped = writer.added, writer.skipped
+        report.frames_added = writer.corpus.n_frames - start_frames
     return report
+
+
+def _kind_of(files: list[tuple[Path, MotionFormat]], store: str | Path) -> str:
+    """The one kind (``robot`` or ``human``) of motion the files hold, which the store must hold too if it exists.
+
+    Raises:
+        LimmtError: naming the files of each kind, or the store's kind and the files'.
+    """
+    by_kind: dict[str, list[tuple[Path, MotionFormat]]] = {}
+    for path, fmt in files:
+        by_kind.setdefault(getattr(fmt, "kind", "robot"), []).append((path, fmt))
+
+    def describe(kind: str) -> str:
+        members = by_kind[kind]
+        formats = ", ".join(sorted({fmt.name for _, fmt in members}))
+        return f"{kind} motion ({len(members)} files of {formats}, e.g. {members[0][0]})"
+
+    if len(by_kind) > 1:
+        raise LimmtError(f"cannot import {' and '.join(describe(kind) for kind in sorted(by_kind))} together; "
+                         f"import each kind into its own store")
+    (kind,) = by_kind
+    if Path(store).exists():
+        held = read_root_attrs(store)["kind"]
+        if held != kind:
+            hint = " (retarget it with `limmt retarget`)" if held == "human" else ""
+            raise LimmtError(f"{store} holds {held} motion{hint}; the files hold {describe(kind)}: import them into "
+                             f"a {kind} store")
+    return kind

@@ -17,7 +17,10 @@ import limmt
 from limmt.errors import CorpusError, CorpusVersionError
 
 FORMAT = "limmt-corpus"
-FORMAT_VERSION = "1.0"
+FORMAT_VERSION = "1.1"
+"""1.1 added human stores (``kind: human``); robot stores are laid out as in 1.0."""
+KINDS = ("robot", "human")
+"""What a store's frames can hold: robot clips (qpos) or human motion (joint poses on a skeleton)."""
 
 
 def empty_stats() -> dict[str, Any]:
@@ -63,6 +66,8 @@ def check_format(path: Path, attrs: dict[str, Any]) -> None:
     if minor > ours_minor:
         warnings.warn(f"{path} is corpus format {found}, newer than {FORMAT_VERSION}; fields added since are ignored",
                       stacklevel=3)
+    if attrs.get("kind") not in KINDS:
+        raise CorpusError(f"{path}: unknown corpus kind {attrs.get('kind')!r}; this limmt reads {' and '.join(KINDS)}")
 
 
 def read_root_attrs(path: str | Path) -> dict[str, Any]:
@@ -81,13 +86,19 @@ def read_root_attrs(path: str | Path) -> dict[str, Any]:
 
 
 def summarize(path: str | Path, attrs: dict[str, Any]) -> dict[str, Any]:
-    """What ``limmt corpus info`` shows, from the root attributes alone."""
+    """What ``limmt corpus info`` shows, from the root attributes alone: ``robot`` (its name) for a robot store,
+    ``skeleton`` (``{name, joints}``, joints a count) for a human one."""
     stats = attrs["stats"]
+    if attrs["kind"] == "human":
+        subject: dict[str, Any] = {"skeleton": {"name": attrs["skeleton"]["name"],
+                                                "joints": len(attrs["skeleton"]["joints"])}}
+    else:
+        subject = {"robot": attrs["robot"]["name"]}
     return {
         "path": str(path),
         "format_version": attrs["format_version"],
         "kind": attrs["kind"],
-        "robot": attrs["robot"]["name"],
+        **subject,
         "clips": attrs["n_clips"],
         "frames": attrs["n_frames"],
         "duration_s": stats["duration_s"],

@@ -6,7 +6,14 @@ import numpy as np
 import zarr
 
 from limmt.errors import LimmtError
-from limmt.formats.corpus import CLIP_COLUMNS, FRAMES_PER_SHARD, Corpus
+from limmt.formats.corpus import (
+    FRAME_ARRAYS,
+    FRAMES_PER_SHARD,
+    HUMAN_JOINT_WIDTH,
+    Corpus,
+    clip_columns,
+    skeleton_problems,
+)
 from limmt.formats.metadata import add_to_stats, empty_stats
 from limmt.quaternion import NORM_TOLERANCE
 from limmt.robot import ROOT_DIM, load_robot
@@ -15,39 +22,36 @@ from limmt.robot import ROOT_DIM, load_robot
 def validate_corpus(corpus: Corpus) -> list[str]:
     """Every problem found, as one sentence each; an empty list means the store is sound.
 
-    Checks the robot and joint count, the clip table (column lengths, contiguous starts, positive lengths and fps,
-    unique ids), every frame (finite values, unit root quaternions) and the derived columns and selections.
+    Checks the robot and joint count (a robot store) or the skeleton and the frames' width of 7 per joint (a human
+    store), the clip table (column lengths, contiguous starts, positive lengths and fps, unique ids; a human store's
+    heights and betas), every frame (finite values, unit root or joint quaternions) and the derived columns and
+    selections.
     """
-    problems: list[str] = []
     n_clips, n_frames = corpus.n_clips, corpus.n_frames
     root = corpus._root  # noqa: SLF001 - validation inspects the raw arrays on purpose
-    try:
-        robot = load_robot(corpus.robot_name)
-    except LimmtError as error:
-        problems.append(str(error))
-        robot = None
-    frames = corpus.frames
-    if robot is not None:
-        if tuple(corpus.joint_names) != robot.joint_names:
-            problems.append(f"joint names differ from the {robot.name} spec")
-        if frames.shape[1] != robot.nq:
-            problems.append(f"frames/qpos has {frames.shape[1]} columns; robot {robot.name} needs {robot.nq} "
-                            f"(7 root + {robot.ndof} joints)")
-    if frames.shape[1] != ROOT_DIM + len(corpus.joint_names):
-        problems.append(f"frames/qpos has {frames.shape[1]} columns for {len(corpus.joint_names)} joint names")
+    frames, frames_path = corpus.frames, FRAME_ARRAYS[corpus.kind]
+    problems = _check_robot(corpus) if corpus.kind == "robot" else _check_skeleton(corpus)
     if frames.shape[0] < n_frames:
-        problems.append(f"the store says {n_frames} frames but frames/qpos holds only {frames.shape[0]}")
-    for name in CLIP_COLUMNS:
-        if root[f"clips/{name}"].shape[0] < n_clips:
-            problems.append(f"clips/{name} has {root[f'clips/{name}'].shape[0]} rows for {n_clips} clips")
+        problems.append(f"the store says {n_frames} frames but {frames_path} holds only {frames.shape[0]}")
+    for name, (_, row) in clip_columns(corpus.kind).items():
+        shape = root[f"clips/{name}"].shape
+        if shape[0] < n_clips:
+            problems.append(f"clips/{name} has {shape[0]} rows for {n_clips} clips")
+        if shape[1:] != row:
+            problems.append(f"clips/{name} has rows of shape {shape[1:]}, expected {row}")
     if problems:
         return problems  # the checks below index these arrays
 
     starts, lengths = corpus.clip_column("start"), corpus.clip_column("length")
     fps, names = corpus.clip_column("fps"), corpus.clip_column("name")
     expected = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if n_clips else starts
-    for what, bad in (("length is not positive", lengths <= 0), ("fps is not positive", ~(fps > 0)),
-                      ("start does not follow the previous clip", starts != expected)):
+    checks = [("length is not positive", lengths <= 0), ("fps is not positive", ~(fps > 0)),
+              ("start does not follow the previous clip", starts != expected)]
+    if corpus.kind == "human":
+        height = corpus.clip_column("height")
+        checks += [("height is neither positive nor unknown (NaN)", ~((height > 0) | np.isnan(height))),
+                   ("betas are not finite", ~np.isfinite(corpus.clip_column("betas")).all(axis=1))]
+    for what, bad in checks:
         for i in np.flatnonzero(bad)[:5]:
             problems.append(f"clip {i} ({names[i]}): {what}")
     if n_clips and int(lengths.sum()) != n_frames:
@@ -63,6 +67,36 @@ def validate_corpus(corpus: Corpus) -> list[str]:
         problems.append("the summary statistics in the root attributes do not match the clip table")
     problems += _check_frames(corpus, starts)
     problems += _check_derived(corpus)
+    return problems
+
+
+def _check_robot(corpus: Corpus) -> list[str]:
+    """The robot spec is installed and the joint names and the qpos width agree with it."""
+    problems = []
+    width = corpus.frames.shape[1]
+    try:
+        robot = load_robot(corpus.robot_name)
+    except LimmtError as error:
+        problems.append(str(error))
+    else:
+        if tuple(corpus.joint_names) != robot.joint_names:
+            problems.append(f"joint names differ from the {robot.name} spec")
+        if width != robot.nq:
+            problems.append(f"frames/qpos has {width} columns; robot {robot.name} needs {robot.nq} "
+                            f"(7 root + {robot.ndof} joints)")
+    if width != ROOT_DIM + len(corpus.joint_names):
+        problems.append(f"frames/qpos has {width} columns for {len(corpus.joint_names)} joint names")
+    return problems
+
+
+def _check_skeleton(corpus: Corpus) -> list[str]:
+    """The stored skeleton is sound and the frames hold 7 columns per joint."""
+    skeleton = corpus.attrs.get("skeleton", {})
+    problems = skeleton_problems(skeleton)
+    joints, width = len(skeleton.get("joints", [])), corpus.frames.shape[1]
+    if width != HUMAN_JOINT_WIDTH * joints:
+        problems.append(f"frames/joints has {width} columns; skeleton {skeleton.get('name')!r} with {joints} joints "
+                        f"needs {HUMAN_JOINT_WIDTH * joints} (x,y,z then w,x,y,z per joint)")
     return problems
 
 
@@ -92,17 +126,22 @@ def _check_derived(corpus: Corpus) -> list[str]:
 
 
 def _check_frames(corpus: Corpus, starts: np.ndarray) -> list[str]:
-    """Non-finite values and non-unit root quaternions, scanned a shard at a time; one problem per clip."""
+    """Non-finite values and non-unit quaternions (a robot's root, or every joint of a human), scanned a shard at a
+    time; one problem per clip."""
     problems = []
     frames = corpus.frames
     names = corpus.clip_column("name")
+    human = corpus.kind == "human"
+    quaternions = "joint quaternions" if human else "root quaternions"
     bad_clips: dict[int, list[str]] = {}
     for lo in range(0, corpus.n_frames, FRAMES_PER_SHARD):
         block = frames[lo : min(lo + FRAMES_PER_SHARD, corpus.n_frames)]
         finite = np.isfinite(block).all(axis=1)
-        norm_error = np.abs(np.linalg.norm(block[:, 3:7], axis=1) - 1.0)
+        # (rows, Q, 4): Q = 1 root quaternion of qpos, or one per joint of (x,y,z, w,x,y,z) joint blocks
+        quats = block.reshape(block.shape[0], -1, HUMAN_JOINT_WIDTH)[..., 3:] if human else block[:, None, 3:7]
+        norm_error = np.abs(np.linalg.norm(quats, axis=2) - 1.0).max(axis=1)
         not_unit = finite & (norm_error > NORM_TOLERANCE)
-        for what, bad in (("non-finite values", ~finite), ("non-unit root quaternions", not_unit)):
+        for what, bad in (("non-finite values", ~finite), (f"non-unit {quaternions}", not_unit)):
             rows = np.flatnonzero(bad) + lo
             if rows.size:
                 clips, counts = np.unique(np.searchsorted(starts, rows, side="right") - 1, return_counts=True)

@@ -1,0 +1,145 @@
+"""Mapping tables: which human joints the robot's bodies follow, and the IK targets they make.
+
+A table (``robots/<robot>/retarget/<skeleton>.yaml``) lists position targets as a chain from the root: a body's
+target is its ``start`` body's target plus the human bone from ``start``'s joint to its joint, scaled to the robot's
+bone between the two bodies (lengths measured on the clip and on the robot at its zero pose). Matching bone by
+bone keeps the targets reachable: limbs keep their directions and take the robot's lengths, so hands do not pull
+the arms straight. The root's target is the human root scaled by the leg ratio (robot over human hip-to-ankle
+length along the chain), which sets the robot's stride and height from the subject's; a leg scaled by that same
+ratio throughout (``scale: leg``) puts the ankle target at the scaled human ankle, so a planted foot stays planted.
+
+Orientation targets are built from joint positions, not from the skeleton's joint frames: a frame's first axis
+points from one joint to another (e.g. pelvis ``z`` from the pelvis up the spine), its second is the component of
+another such vector orthogonal to it (``y`` from the right hip to the left), and the third completes a right-handed
+frame. The same construction on the skeleton's rest pose gives the rest frame, so a target is the human's rotation
+away from rest applied to the robot's body at its zero pose; no table holds per-dataset quaternion offsets.
+"""
+
+from __future__ import annotations
+
+import functools
+from importlib import resources
+from typing import Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from limmt.errors import LimmtError, UnknownChoiceError
+
+Axis = Literal["x", "y", "z"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PositionTarget(_Strict):
+    """The robot ``body`` follows the human ``joint``, chained from the target of ``start``."""
+
+    body: str
+    joint: str
+    start: str = Field(description="the body whose target this one is chained from (listed earlier)")
+    weight: float = Field(gt=0, description="IK weight of the position task, per m²")
+    scale: Literal["bone", "leg"] = Field(
+        "bone", description="bone: the robot's over the human's length of this bone; leg: the leg ratio, as the "
+                            "root's. A leg scaled by the leg ratio throughout keeps a planted human foot planted")
+
+
+class OrientationTarget(_Strict):
+    """The robot ``body`` turns as the frame built from human joint positions turns away from its rest pose."""
+
+    body: str
+    axes: dict[Axis, tuple[str, str]] = Field(
+        description="two axes, each from a joint to a joint: the first is kept exactly, the second made orthogonal")
+    weight: float = Field(gt=0, description="IK weight of the orientation task, per rad²")
+
+    @model_validator(mode="after")
+    def _two_axes(self) -> OrientationTarget:
+        if len(self.axes) != 2:
+            raise ValueError(f"orientation of {self.body!r}: give exactly two axes, got {list(self.axes)}")
+        return self
+
+
+class MappingTable(_Strict):
+    """How one human skeleton drives one robot."""
+
+    skeleton: str
+    root_body: str
+    root_joint: str
+    legs: tuple[tuple[str, str], tuple[str, str]] = Field(
+        description="human (hip, ankle) joints of each leg; the leg ratio scales the root's target")
+    positions: tuple[PositionTarget, ...]
+    orientations: tuple[OrientationTarget, ...]
+    posture_weight: float = Field(1e-3, ge=0, description="weight pulling joints towards the zero pose, per rad²")
+    damping: float = Field(1e-3, ge=0, description="weight of joint motion per solver step, per rad²: smooths "
+                                                    "joints the targets leave free (wrists, shoulder yaw)")
+
+    @model_validator(mode="after")
+    def _chained(self) -> MappingTable:
+        seen = {self.root_body}
+        for target in self.positions:
+            if target.start not in seen:
+                raise ValueError(f"position target {target.body!r} starts from {target.start!r}, which is not the "
+                                 f"root or a body listed before it")
+            seen.add(target.body)
+        return self
+
+    @property
+    def joints(self) -> set[str]:
+        """Every human joint the table reads."""
+        names = {self.root_joint, *(t.joint for t in self.positions), *(j for leg in self.legs for j in leg)}
+        return names | {j for o in self.orientations for pair in o.axes.values() for j in pair}
+
+    def joint_of(self, body: str) -> str:
+        return self.root_joint if body == self.root_body else next(t.joint for t in self.positions if t.body == body)
+
+
+@functools.cache
+def load_mapping(robot: str, skeleton: str) -> MappingTable:
+    """The mapping table ``robots/<robot>/retarget/<skeleton>.yaml`` that ships with limmt."""
+    folder = resources.files("limmt.robots") / robot / "retarget"
+    names = sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
+    if skeleton not in names:
+        raise UnknownChoiceError(f"{robot} mapping table for skeleton", skeleton, names)
+    try:
+        return MappingTable.model_validate(yaml.safe_load((folder / f"{skeleton}.yaml").read_text()))
+    except ValueError as error:
+        raise LimmtError(f"robots/{robot}/retarget/{skeleton}.yaml: {error}") from None
+
+
+# ------------------------------------------------------------------------------------------------ geometry
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(norm > 1e-9, norm, 1.0)
+
+
+def frames_from_axes(first: np.ndarray, second: np.ndarray, names: tuple[str, str]) -> np.ndarray:
+    """(..., 3, 3) rotation matrices whose axis ``names[0]`` points along ``first`` and axis ``names[1]`` along
+    the part of ``second`` orthogonal to it (both (..., 3)); columns are the frame's x, y, z axes."""
+    a = _normalize(first)
+    b = _normalize(second - np.sum(second * a, axis=-1, keepdims=True) * a)
+    order = "xyz"
+    i, j = order.index(names[0]), order.index(names[1])
+    k = 3 - i - j
+    c = np.cross(a, b) if (j - i) % 3 == 1 else np.cross(b, a)  # keeps the frame right-handed
+    frame = np.empty((*a.shape[:-1], 3, 3))
+    frame[..., :, i], frame[..., :, j], frame[..., :, k] = a, b, c
+    return frame
+
+
+def human_frames(positions: np.ndarray, joints: dict[str, int], target: OrientationTarget) -> np.ndarray:
+    """(..., 3, 3) the frame ``target`` builds from joint ``positions`` (..., J, 3)."""
+    (first_axis, (a0, a1)), (second_axis, (b0, b1)) = target.axes.items()
+    first = positions[..., joints[a1], :] - positions[..., joints[a0], :]
+    second = positions[..., joints[b1], :] - positions[..., joints[b0], :]
+    return frames_from_axes(first, second, (first_axis, second_axis))
+
+
+def bone_lengths(positions: np.ndarray, joints: dict[str, int], pairs: list[tuple[str, str]]) -> np.ndarray:
+    """(len(pairs),) the median over frames of each joint pair's distance in ``positions`` (T, J, 3): a clip's
+    own bone lengths, whatever skeleton or body shape it was made with."""
+    return np.array([np.median(np.linalg.norm(positions[:, joints[b]] - positions[:, joints[a]], axis=-1))
+                     for a, b in pairs])

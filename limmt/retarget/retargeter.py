@@ -1,0 +1,292 @@
+"""Human motion to robot motion: targets from a mapping table, placo whole-body IK frame by frame, ground alignment.
+
+Per clip: the human joint positions are resampled to the output rate (linear in time), the table's position and
+orientation targets are computed for every frame at once (numpy), and placo solves a weighted IK problem per frame,
+warm-started from the previous frame, under the robot's joint-position and joint-velocity limits (the velocity limit
+applied over one output frame), with a light pull towards the zero pose so redundant joints stay put. The first
+frame is solved to convergence from the zero pose.
+
+Ground alignment shifts the whole clip vertically so that the soles stand on the floor where the human stood: the
+median over frames of the lowest sole point is put at z = 0. A stance foot is the lowest point in most frames of a
+walk or a dance, so the median is its height, and a jump's flight does not move it; no fixed lift is added (GMR's
+0.1 m makes feet float).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from limmt.errors import LimmtError
+from limmt.formats.clip import Clip, robot_clip
+from limmt.quaternion import to_matrix
+from limmt.retarget.fk import rest_positions
+from limmt.retarget.human import HumanMotion
+from limmt.retarget.mapping import MappingTable, bone_lengths, human_frames
+from limmt.robot import ROOT_DIM, RobotSpec
+
+
+class RetargetConfig(BaseModel):
+    """Settings of the retargeter."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    fps: float = Field(30.0, gt=0, description="frame rate of the robot clip")
+    iterations: int = Field(2, ge=1, description="IK solver iterations per frame (warm-started)")
+    first_iterations: int = Field(60, ge=1, description="IK iterations for the first frame, from the zero pose")
+    velocity_limits: bool = Field(True, description="keep joint speeds within the robot's limits")
+    ground: bool = Field(True, description="put the stance sole on the floor (median lowest sole point at z = 0)")
+
+
+@dataclass(frozen=True)
+class Retargeted:
+    """A retargeted clip and its quality figures (see :func:`quality`)."""
+
+    clip: Clip
+    quality: dict[str, float]
+    seconds: float
+
+
+# ------------------------------------------------------------------------------------------------ targets
+
+
+def resample_positions(positions: np.ndarray, fps: float, rate: float) -> np.ndarray:
+    """(T', J, 3) ``positions`` (T, J, 3) at ``fps`` linearly interpolated at times 0, 1/rate, ... up to the last
+    frame."""
+    frames = positions.shape[0]
+    count = math.floor((frames - 1) * rate / fps + 1e-9) + 1
+    t = np.arange(count) * fps / rate
+    lo = np.minimum(np.floor(t).astype(np.int64), frames - 1)
+    hi = np.minimum(lo + 1, frames - 1)
+    w = (t - lo)[:, None, None]
+    return positions[lo] * (1 - w) + positions[hi] * w
+
+
+@dataclass(frozen=True)
+class RobotRest:
+    """The robot's bodies at its zero pose, pelvis at the origin: positions (3,) and rotations (3, 3) by name."""
+
+    positions: dict[str, np.ndarray]
+    rotations: dict[str, np.ndarray]
+
+    def length(self, a: str, b: str) -> float:
+        return float(np.linalg.norm(self.positions[b] - self.positions[a]))
+
+
+def _rest(ik: Any, bodies: set[str]) -> RobotRest:
+    ik.robot.state.q = ik.robot.neutral_state().q.copy()
+    ik.robot.update_kinematics()
+    poses = {body: ik.robot.get_T_world_frame(body) for body in bodies}
+    return RobotRest({b: T[:3, 3].copy() for b, T in poses.items()}, {b: T[:3, :3].copy() for b, T in poses.items()})
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Per frame IK targets: positions (T, 3) and rotations (T, 3, 3) by robot body, and the leg ratio used."""
+
+    positions: dict[str, np.ndarray]
+    rotations: dict[str, np.ndarray]
+    leg_ratio: float
+
+
+def compute_targets(positions: np.ndarray, motion: HumanMotion, table: MappingTable, rest: RobotRest) -> Targets:
+    """The table's targets for human joint ``positions`` (T, J, 3) of ``motion``'s skeleton."""
+    joints = {name: i for i, name in enumerate(motion.skeleton.joints)}
+    missing = sorted(table.joints - set(joints))
+    if missing:
+        raise LimmtError(f"{motion.file or motion.name}: skeleton {motion.skeleton.name!r} lacks the joints "
+                         f"{missing} that the mapping table reads")
+    chains = [_chain(table, _body_of(table, hip), _body_of(table, ankle)) for hip, ankle in table.legs]
+    robot_leg = sum(rest.length(a, b) for chain in chains for a, b in chain)
+    human_leg = sum(bone_lengths(positions, joints, [(table.joint_of(a), table.joint_of(b)) for a, b in chain]).sum()
+                    for chain in chains)
+    leg_ratio = float(robot_leg / human_leg)
+    targets = {table.root_body: positions[:, joints[table.root_joint]] * leg_ratio}
+    for target in table.positions:
+        start_joint = table.joint_of(target.start)
+        if target.scale == "leg":
+            scale = leg_ratio
+        else:
+            human = bone_lengths(positions, joints, [(start_joint, target.joint)])[0]
+            scale = rest.length(target.start, target.body) / human if human > 1e-6 else 0.0
+        bone = positions[:, joints[target.joint]] - positions[:, joints[start_joint]]
+        targets[target.body] = targets[target.start] + scale * bone
+    rest_human = rest_positions(motion.skeleton)
+    root = next((o for o in table.orientations if o.body == table.root_body), None)
+    if root is None:
+        raise LimmtError(f"mapping table for {table.skeleton!r} has no orientation target for the root "
+                         f"{table.root_body!r}; it defines the skeleton's forward and up")
+    canonical = human_frames(rest_human, joints, root)  # the rest pose's forward/left/up axes, in its own axes
+    rotations = {}
+    for target in table.orientations:
+        now = human_frames(positions, joints, target)
+        at_rest = human_frames(rest_human, joints, target)
+        rotations[target.body] = now @ (at_rest.T @ canonical @ rest.rotations[target.body])
+    return Targets(targets, rotations, leg_ratio)
+
+
+def _body_of(table: MappingTable, joint: str) -> str:
+    if joint == table.root_joint:
+        return table.root_body
+    for target in table.positions:
+        if target.joint == joint:
+            return target.body
+    raise LimmtError(f"mapping table for {table.skeleton!r}: leg joint {joint!r} has no position target")
+
+
+def _chain(table: MappingTable, top: str, bottom: str) -> list[tuple[str, str]]:
+    """The (start, body) bones of the target chain from body ``top`` down to body ``bottom``."""
+    starts = {t.body: t.start for t in table.positions}
+    bones, body = [], bottom
+    while body != top:
+        if body not in starts:
+            raise LimmtError(f"mapping table for {table.skeleton!r}: {bottom!r} is not chained from {top!r}")
+        bones.append((starts[body], body))
+        body = starts[body]
+    return bones
+
+
+# ------------------------------------------------------------------------------------------------ IK
+
+
+class WholeBodyIK:
+    """A placo kinematics solver on the robot, with one task per target of a mapping table."""
+
+    def __init__(self, robot: RobotSpec, table: MappingTable) -> None:
+        import placo
+
+        from limmt.robot_model import load_placo
+
+        self.robot_spec = robot
+        self.table = table
+        self.robot = load_placo(robot.name)
+        self.solver = placo.KinematicsSolver(self.robot)
+        self.solver.mask_fbase(False)
+        self.solver.enable_joint_limits(True)
+        self.positions = {}
+        for body, weight in [(table.root_body, 100.0), *((t.body, t.weight) for t in table.positions)]:
+            task = self.solver.add_position_task(body, np.zeros(3))
+            task.configure(f"position:{body}", "soft", weight)
+            self.positions[body] = task
+        self.orientations = {}
+        for target in table.orientations:
+            task = self.solver.add_orientation_task(target.body, np.eye(3))
+            task.configure(f"orientation:{target.body}", "soft", target.weight)
+            self.orientations[target.body] = task
+        posture = self.solver.add_joints_task()
+        posture.set_joints({name: 0.0 for name in robot.joint_names})
+        posture.configure("posture", "soft", table.posture_weight)
+        if table.damping > 0:
+            self.solver.add_regularization_task(table.damping)
+        bodies = {table.root_body, *(t.body for t in table.positions), *(o.body for o in table.orientations)}
+        self.rest = _rest(self, bodies)
+        self._names = list(robot.joint_names)
+
+    def solve(self, targets: Targets, fps: float, config: RetargetConfig) -> np.ndarray:
+        """(T, nq) MuJoCo qpos (root quaternion w,x,y,z) following ``targets``."""
+        frames = next(iter(targets.positions.values())).shape[0]
+        robot = self.robot
+        robot.state.q = robot.neutral_state().q.copy()
+        robot.state.q[:3] = targets.positions[self.table.root_body][0]
+        qpos = np.empty((frames, ROOT_DIM + len(self._names)))
+        for t in range(frames):
+            for body, task in self.positions.items():
+                task.target_world = targets.positions[body][t]
+            for body, task in self.orientations.items():
+                task.R_world_frame = targets.rotations[body][t]
+            first = t == 0
+            self.solver.enable_velocity_limits(config.velocity_limits and not first)
+            steps = config.first_iterations if first else config.iterations
+            self.solver.dt = 1.0 / (fps * steps)
+            for _ in range(steps):
+                robot.update_kinematics()
+                self.solver.solve(True)
+            robot.update_kinematics()
+            q = robot.state.q
+            qpos[t, :3] = q[:3]
+            qpos[t, 3:7] = q[[6, 3, 4, 5]]  # placo's x,y,z,w to MuJoCo's w,x,y,z
+            qpos[t, 7:] = q[7:]
+        return qpos
+
+
+# ------------------------------------------------------------------------------------------------ the clip
+
+
+def ground_shift(qpos: np.ndarray, fps: float, robot: RobotSpec) -> float:
+    """The vertical shift (m) that puts the median over frames of the lowest sole point at z = 0."""
+    from limmt.replay import Replayer
+
+    replay = Replayer(robot.name).replay(qpos, fps)
+    return -float(np.median(replay.lowest_sole))
+
+
+def retarget(motion: HumanMotion, table: MappingTable, robot: RobotSpec, config: RetargetConfig | None = None,
+             ik: WholeBodyIK | None = None) -> Retargeted:
+    """The robot clip for ``motion`` (at ``config.fps``) and its quality figures.
+
+    Raises:
+        LimmtError: the motion is empty, not finite, or its skeleton lacks joints the table reads.
+    """
+    config = config or RetargetConfig()
+    started = time.perf_counter()
+    where = motion.file or motion.name
+    if motion.length == 0:
+        raise LimmtError(f"{where}: the clip has no frames")
+    if not np.isfinite(motion.positions).all():
+        bad = int((~np.isfinite(motion.positions).all(axis=(1, 2))).sum())
+        raise LimmtError(f"{where}: {bad} of {motion.length} frames have non-finite joint positions")
+    ik = ik or WholeBodyIK(robot, table)
+    positions = resample_positions(motion.positions, motion.fps, config.fps)
+    targets = compute_targets(positions, motion, table, ik.rest)
+    qpos = ik.solve(targets, config.fps, config)
+    shift = ground_shift(qpos, config.fps, robot) if config.ground else 0.0
+    qpos[:, 2] += shift
+    clip = robot_clip(robot, name=motion.name, file=motion.file, source=motion.source, fps=config.fps,
+                      root_pos=qpos[:, :3], root_quat_wxyz=qpos[:, 3:7], joints=qpos[:, 7:])
+    figures = quality(clip, targets, shift, robot)
+    return Retargeted(clip, figures, time.perf_counter() - started)
+
+
+QUALITY_UNITS = {
+    "key_error_mean": "m", "key_error_max": "m", "foot_sliding": "dm/s", "penetration": "m",
+    "limit_hits": "fraction of frames", "orientation_error": "rad", "ground_shift": "m", "leg_ratio": "robot/human",
+}
+"""The quality figures of a retargeted clip and their units."""
+
+
+def quality(clip: Clip, targets: Targets, shift: float, robot: RobotSpec) -> dict[str, float]:
+    """Per clip: the mean and max distance of the key bodies from their (scaled) human targets, Stage I's foot
+    sliding and penetration, the share of frames with a joint at its limit, the mean angle between the orientation
+    targets and what the IK reached (its residual), the ground shift and the leg ratio (units in
+    ``QUALITY_UNITS``)."""
+    from limmt.kinematics import body_poses
+    from limmt.plugins.builtin.penalties import FootSliding, Penetration
+    from limmt.replay import Replayer
+
+    replay = Replayer(robot.name).replay(clip.qpos, clip.fps)
+    errors = []
+    for body, target in targets.positions.items():
+        index = replay.body_names.index(body)
+        shifted = target + np.array([0.0, 0.0, shift])
+        errors.append(np.linalg.norm(replay.body_pos[:, index] - shifted, axis=-1))
+    error = np.stack(errors, axis=1)
+    _, quats = body_poses(clip.qpos, robot)
+    angles = []
+    for body, target in targets.rotations.items():
+        reached = to_matrix(quats[:, replay.body_names.index(body)])
+        cosine = (np.einsum("tij,tij->t", reached, target) - 1.0) / 2.0
+        angles.append(np.arccos(np.clip(cosine, -1.0, 1.0)))
+    limits = robot.position_limits
+    joints = clip.qpos[:, ROOT_DIM:]
+    at_limit = (joints <= limits[:, 0] + 1e-3) | (joints >= limits[:, 1] - 1e-3)
+    return {
+        "key_error_mean": float(error.mean()), "key_error_max": float(error.max()),
+        "foot_sliding": float(FootSliding()(replay, robot)), "penetration": float(Penetration()(replay, robot)),
+        "limit_hits": float(at_limit.any(axis=1).mean()), "orientation_error": float(np.mean(angles)),
+        "ground_shift": shift, "leg_ratio": targets.leg_ratio,
+    }
