@@ -83,9 +83,12 @@ def corpus() -> None:
 @click.option("--source", help="Dataset label for the clips (default: each file's format name).")
 @click.option("--split", default="train", show_default=True, help="Split label for the clips.")
 @click.option("--strict", is_flag=True, help="Stop at the first bad file and keep nothing of this import.")
+@click.option("--body-model", type=click.Path(path_type=Path, file_okay=False),
+              help="A folder of licensed SMPL/SMPL+H/SMPL-X model files: human clips get each subject's exact "
+                   "rest joints from its betas (default: the built-in mean shape).")
 @json_option
 def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None, robot_name: str,
-                  source: str | None, split: str, strict: bool, json_: bool) -> None:
+                  source: str | None, split: str, strict: bool, body_model: Path | None, json_: bool) -> None:
     """Import motion files and folders (searched recursively) into a corpus store.
 
     A file that cannot be read is reported with its reason and skipped; the other files are imported. Motions the
@@ -104,7 +107,7 @@ def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None,
 
         report = import_files(
             paths, store, registry=get_registry(), robot=load_robot(robot_name), format_name=format_name,
-            source=source, split=split, strict=strict, on_file=advance,
+            source=source, split=split, strict=strict, body_model=body_model, on_file=advance,
             provenance={"command": "limmt " + " ".join(sys.argv[1:])},
         )
     if json_:
@@ -235,12 +238,15 @@ def corpus_validate(store: Path, json_: bool) -> None:
               help="Frames in a contact sheet, evenly spaced, first and last included.")
 @click.option("--fps", type=click.FloatRange(min=0, min_open=True),
               help="Video frame rate [default: 30 for .mp4, 15 for .gif; at most the clip's].")
+@click.option("--beside", "robot_store", type=click.Path(path_type=Path),
+              help="A robot store: draw the human clip above the robot clip of the same name and file from it (PNG).")
 def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, height: int | None, frames: int,
-                fps: float | None) -> None:
+                fps: float | None, robot_store: Path | None) -> None:
     """Render clip CLIP (an index, clip_id or name) of a store as a contact sheet or a video.
 
     The camera follows the pelvis. Rendering is offscreen with MuJoCo's OpenGL backend from MUJOCO_GL (egl when
-    unset; osmesa for pure software rendering).
+    unset; osmesa for pure software rendering). A human store's clip is drawn as stick figures (PNG only); with
+    --beside, above its retargeted robot clip at the same times.
     """
     from limmt import render
 
@@ -250,6 +256,12 @@ def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, heigh
                          f".png (contact sheet), {', '.join(render.VIDEO_SUFFIXES)} (video)")
     corpus = _open(store)
     index = corpus.index_of(clip)
+    if corpus.kind == "human":
+        _show_human(corpus, index, out_file, robot_store, frames=frames, width=width or 320, height=height or 320)
+        return
+    if robot_store is not None:
+        raise LimmtError(f"--beside draws a human clip above its robot clip, but {store} holds robot clips; give the "
+                         f"human store as STORE and the robot store as --beside")
     motion = corpus.read_clip(index)
     if suffix == ".png":
         render.contact_sheet(motion, out_file, frames=frames, width=width or 320, height=height or 320,
@@ -263,6 +275,35 @@ def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, heigh
                                    robot=corpus.robot_name,
                                    progress=lambda done, total: progress.update(task, completed=done, total=total))
     err.print(f"Wrote {count} frames of clip {index} ({motion.name}) to {out_file}", highlight=False)
+
+
+def _show_human(corpus: Any, index: int, out_file: Path, robot_store: Path | None, *, frames: int, width: int,
+                height: int) -> None:
+    """``corpus show`` of clip ``index`` of a human store: its stick-figure sheet, or with ``robot_store`` the
+    sheet above the robot clip with the same name and file."""
+    from limmt import render
+
+    if out_file.suffix.lower() != ".png":
+        # A stick-figure video would be drawn by matplotlib at a few frames a second: minutes for one clip.
+        raise LimmtError(f"{out_file}: {corpus.path} holds human motion, drawn as a .png contact sheet only; "
+                         f"retarget it with `limmt retarget` for a video of the robot")
+    motion = corpus.read_human(index)
+    if robot_store is None:
+        render.human_sheet(motion, out_file, frames=frames, width=width, height=height)
+        err.print(f"Wrote a contact sheet of human clip {index} ({motion.name}) to {out_file}", highlight=False)
+        return
+    robots = _open(robot_store)
+    if robots.kind != "robot":
+        raise LimmtError(f"--beside {robot_store} holds human motion; give the robot store `limmt retarget` wrote")
+    hits = np.flatnonzero((robots.clip_column("name") == motion.name) & (robots.clip_column("file") == motion.file))
+    if not hits.size:
+        raise LimmtError(f"{robot_store} has no robot clip named {motion.name!r} from file {motion.file!r} (human clip "
+                         f"{index} of {corpus.path}); retarget it with `limmt retarget`")
+    robot_clip = robots.read_clip(int(hits[0]))
+    render.side_by_side(motion, robot_clip, out_file, frames=frames, width=width, height=height,
+                        robot=robots.robot_name)
+    err.print(f"Wrote human clip {index} ({motion.name}) above robot clip {int(hits[0])} of {robot_store} to "
+              f"{out_file}", highlight=False)
 
 
 @corpus.command("export")
@@ -671,6 +712,125 @@ def analyze_calibrate(store: Path, percentile: float, roles: tuple[str, ...], cl
     if written:
         err.print(f"Wrote {len(written)} selections: " + ", ".join(f"{n} ({k})" for n, k in written.items()),
                   highlight=False)
+
+
+# ------------------------------------------------------------------------------------------------------ track
+
+
+@cli.command("track")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--tracker", "tracker_name", required=True, help="The tracker (`limmt plugins` lists them).")
+@click.option("--selection", help="Train on this stored selection [default: every clip Stage I kept; every clip of an "
+                                  "unscored store].")
+@click.option("--test", metavar="SEL|STORE", help="Evaluate on this selection of STORE, or on the kept clips of "
+                                                  "another store [default: the training clips].")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="A tracker setting, the value read as YAML, e.g. --set format=beyondmimic_npz; repeatable.")
+@click.option("--seed", type=int, help="The tracker's seed setting [default: 0, for a tracker that has one].")
+@click.option("--rule", default="phc", show_default=True,
+              help="The termination rule that decides failure: phc, beyondmimic or twist2 (see limmt.metrics).")
+@click.option("--workdir", type=click.Path(path_type=Path, file_okay=False),
+              help="Where the tracker trains and evaluates (WORKDIR/seed-N/train, WORKDIR/seed-N/evaluate) and the "
+                   "results go (WORKDIR/metrics.json) [default: STORE.track/TRACKER].")
+@json_option
+def track(store: Path, tracker_name: str, selection: str | None, test: str | None, settings: tuple[str, ...],
+          seed: int | None, rule: str, workdir: Path | None, json_: bool) -> None:
+    """Train a tracker on clips of STORE and evaluate it on test clips: per clip the frames tracked and whether it
+    failed, and over the clips SR, MPJPE (rad) and MPKPE (mm). A tracker that does not learn is a feasibility probe,
+    and its figures are labelled so."""
+    import yaml
+    from pydantic import ValidationError
+
+    from limmt.export import chosen_clips
+    from limmt.formats.corpus import Corpus
+    from limmt.metrics import termination_rule
+    from limmt.tracker import make_tracker
+    from limmt.tracking import track as run_tracker
+
+    termination = termination_rule(rule)  # an unknown rule fails before anything trains
+    component = get_registry().get("trackers", tracker_name)
+    config: dict[str, Any] = {"type": tracker_name}
+    for setting in settings:
+        key, _, value = setting.partition("=")
+        if not value:
+            raise click.BadParameter(f"expected KEY=VALUE, got {setting!r}", param_hint="--set")
+        config[key] = yaml.safe_load(value)
+    if seed is not None and "seed" not in component.obj.Config.model_fields:
+        raise LimmtError(f"tracker {tracker_name!r} has no seed setting")
+    corpus = Corpus.open(store)
+    try:
+        tracker = make_tracker(config, corpus.robot)  # checked here, so that bad settings fail before any export
+    except ValidationError as error:  # the settings' own validation: one line per problem, as for a spec
+        problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'settings'}: {e['msg']}" for e in error.errors())
+        raise LimmtError(f"tracker {tracker_name!r}: {problems}") from None
+    indices, train_by = chosen_clips(corpus, selection)
+    train_clips = corpus.read_clips(indices)
+    test_store, test_clips, test_by = _test_clips(corpus, test, train_clips, train_by)
+    if not train_clips or not test_clips:
+        raise LimmtError(f"no clips to {'train on' if not train_clips else 'evaluate on'} "
+                         f"({train_by if not train_clips else test_by})")
+    workdir = workdir or store.with_name(f"{store.name}.track") / tracker_name
+    err.print(f"Tracking with {tracker_name}: training on {len(train_clips)} clips ({train_by}), evaluating on "
+              f"{len(test_clips)} clips ({test_by}), in {workdir}", highlight=False)
+    labels = {"store": str(corpus.path), "workdir": str(workdir), "package": component.package,
+              "figures": "policy" if tracker.learns else "feasibility probe",
+              "train": {"store": str(corpus.path), "chosen_by": train_by},
+              "test": {"store": str(test_store), "chosen_by": test_by},
+              "threshold_m": termination.threshold}
+    run = run_tracker(config, train_clips, test_clips, workdir, corpus.robot, seeds=(0 if seed is None else seed,),
+                      rule=termination.name, labels=labels)
+    report = json.loads(run.results.read_text())  # what the results file holds, errors over no frames as null
+    if json_:
+        print_json(report)
+    else:
+        _print_tracking(report)
+
+
+def _test_clips(corpus: Any, test: str | None, train_clips: list[Any], train_by: str) -> tuple[Path, list[Any], str]:
+    """The store, clips and description of ``limmt track --test``: a selection of ``corpus``, another store's kept
+    clips, or (None) the training clips."""
+    from limmt.export import chosen_clips
+    from limmt.formats.corpus import Corpus
+
+    if test is None:
+        return corpus.path, train_clips, train_by
+    if test in {info.name for info in corpus.selections()}:
+        indices, chosen_by = chosen_clips(corpus, test)
+        return corpus.path, corpus.read_clips(indices), chosen_by
+    if not Path(test).exists():
+        names = ", ".join(info.name for info in corpus.selections()) or "(none)"
+        raise LimmtError(f"--test {test!r} is neither a selection of {corpus.path} (selections: {names}) nor a store")
+    other = Corpus.open(test)
+    if other.robot_name != corpus.robot_name:
+        raise LimmtError(f"--test {test} holds {other.robot_name} clips; {corpus.path} holds {corpus.robot_name} clips")
+    indices, chosen_by = chosen_clips(other, None)
+    return other.path, other.read_clips(indices), f"{other.path}: {chosen_by}"
+
+
+def _print_tracking(report: dict[str, Any]) -> None:
+    """The per-clip table and the aggregate of ``limmt track``'s results (one seed)."""
+    def figure(value: float | None, digits: int) -> str:
+        return "-" if value is None else f"{value:.{digits}f}"  # None: no frame to average (e.g. none succeeded)
+
+    (seed,) = report["seeds"]
+    table = Table(title=f"{report['tracker']} on {report['test_clips']} test clips", title_justify="left")
+    for header in ("clip", "frames", "tracked", "failed", "MPJPE rad", "MPKPE mm", "MPKPE local mm"):
+        table.add_column(header, justify="left" if header == "clip" else "right")
+    for row in seed["clips"]:
+        failed = f"at {row['failure_frame']}" if row["failed"] else "no"
+        table.add_row(row["clip"], str(row["frames"]), str(row["tracked"]), failed, figure(row["mpjpe"], 4),
+                      figure(row["mpkpe_global"], 1), figure(row["mpkpe_local"], 1))
+    out.print(table)
+    total = seed["aggregate"]
+    out.print(f"SR {total['success_rate']:.3f} ({total['successes']}/{total['clips']}; termination rule "
+              f"{report['rule']}, threshold {report['threshold_m']:g} m)", highlight=False)
+    for over in ("success", "all"):
+        out.print(f"over {'successful' if over == 'success' else 'all'} rollouts: MPJPE "
+                  f"{figure(total[f'mpjpe_{over}'], 4)} rad, MPKPE {figure(total[f'mpkpe_global_{over}'], 1)} mm "
+                  f"(root-relative {figure(total[f'mpkpe_local_{over}'], 1)} mm)", highlight=False)
+    if not report["learns"]:
+        out.print(f"{report['tracker']} does not learn: these figures are a feasibility probe, not a tracking "
+                  f"policy's performance.", highlight=False)
 
 
 # ------------------------------------------------------------------------------------------------------ report

@@ -1,5 +1,7 @@
-"""Exporting clips of a corpus to the files a tracker reads: one file per clip, a manifest, and the tracker's
-motion-library index where it reads one.
+"""Exporting clips to the files a tracker reads: one file per clip, a manifest, and the tracker's motion-library
+index where it reads one. :func:`export_clips` exports a corpus's selection (or its kept clips),
+:func:`export_clip_list` a list of clips in hand (a tracker's training or test clips); both write through the same
+code.
 
 An export is written into a hidden sibling folder and renamed into place when complete, so the output folder only
 ever holds a whole export: an interrupted run leaves at most that hidden folder behind, a failed one leaves the
@@ -15,7 +17,7 @@ import re
 import shutil
 import time
 import uuid
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,10 +27,11 @@ import numpy as np
 import limmt
 from limmt.errors import LimmtError
 from limmt.formats.base import ExportEntry, MotionFormat, WriteOptions
-from limmt.formats.clip import resample_clip
+from limmt.formats.clip import Clip, resample_clip
 from limmt.formats.corpus import Corpus
 from limmt.plugins import get_registry
 from limmt.plugins.registry import Registry
+from limmt.robot import RobotSpec
 from limmt.sampler import KEEP
 
 MANIFEST = "export.json"
@@ -44,7 +47,8 @@ class ExportRun:
     Attributes:
         format: the format's name.
         out: the export folder.
-        selection: the selection exported, or None for every clip Stage I kept (every clip when unscored).
+        selection: the selection exported, or None for every clip Stage I kept (every clip when unscored) and for
+            a list of clips.
         clips: clips written.
         files: the clip files, relative to ``out``, in clip order.
         manifest: the path of ``export.json``.
@@ -94,29 +98,68 @@ def export_clips(
             that exists and holds something other than an earlier export.
     """
     started = time.perf_counter()
-    fmt: MotionFormat = (registry or get_registry()).get("formats", format_name).obj
-    if not fmt.can_write:
-        raise LimmtError(f"format {format_name!r} reads files but has no writer; choose a format that writes")
-    checked = fmt.write_options(options)
+    fmt, checked = _writer(format_name, options, registry)
     if not isinstance(corpus, Corpus):
         corpus = Corpus.open(corpus)
     robot = corpus.robot  # a human store raises here, naming `limmt retarget`
-    indices, chosen_by = _chosen(corpus, selection)
-    out = Path(out)
+    indices, chosen_by = chosen_clips(corpus, selection)
+    clip_ids = corpus.clip_column("clip_id")[indices].tolist()
+    return _export(fmt, checked, robot, zip(clip_ids, corpus.iter_clips(indices)), len(indices), Path(out),
+                   {"store": str(corpus.path), "selection": selection, "chosen_by": chosen_by}, started, on_progress)
+
+
+def export_clip_list(
+    clips: Sequence[Clip],
+    format_name: str,
+    out: str | Path,
+    robot: RobotSpec,
+    *,
+    options: WriteOptions | Mapping[str, Any] | None = None,
+    registry: Registry | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> ExportRun:
+    """Write ``clips`` of ``robot`` to the folder ``out`` in format ``format_name``, as :func:`export_clips` writes a
+    store's clips: the same files, manifest and library index, with ``store`` and ``selection`` null, ``chosen_by``
+    ``"clips"`` and each clip's id its ``content_id`` (which is the ``clip_id`` of a clip read from a store).
+
+    Raises:
+        UnknownChoiceError: for a format no plugin registered.
+        LimmtError: for a format without a writer, bad options, or an ``out`` that holds something other than an
+            earlier export.
+    """
+    started = time.perf_counter()
+    fmt, checked = _writer(format_name, options, registry)
+    return _export(fmt, checked, robot, ((clip.content_id, clip) for clip in clips), len(clips), Path(out),
+                   {"store": None, "selection": None, "chosen_by": "clips"}, started, on_progress)
+
+
+def _writer(format_name: str, options: WriteOptions | Mapping[str, Any] | None,
+            registry: Registry | None) -> tuple[MotionFormat, WriteOptions]:
+    """The format ``format_name`` and its checked write options; refuses a format without a writer."""
+    fmt: MotionFormat = (registry or get_registry()).get("formats", format_name).obj
+    if not fmt.can_write:
+        raise LimmtError(f"format {format_name!r} reads files but has no writer; choose a format that writes")
+    return fmt, fmt.write_options(options)
+
+
+def _export(fmt: MotionFormat, options: WriteOptions, robot: RobotSpec, clips: Iterable[tuple[str, Clip]],
+            total: int, out: Path, origin: dict[str, Any], started: float,
+            on_progress: Callable[[int, int], None] | None) -> ExportRun:
+    """Write ``clips`` (clip id, clip) into a staging folder, with the manifest (``origin`` gives its ``store``,
+    ``selection`` and ``chosen_by``), and swap it in for ``out``."""
     _check_replaceable(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     staging = out.parent / f".{out.name}.partial-{uuid.uuid4().hex[:8]}"
     staging.mkdir()
     try:
-        entries = _write_clips(corpus, fmt, checked, indices, staging, on_progress)
+        entries = _write_clips(fmt, options, robot, clips, total, staging, on_progress)
         library = fmt.write_library(staging, out, entries)
         manifest = {
             "format": fmt.name, "format_version": fmt.version, "quaternion_order": fmt.quaternion_order,
-            "fps": checked.fps or fmt.default_fps, "options": checked.model_dump(),
+            "fps": options.fps or fmt.default_fps, "options": options.model_dump(),
             "robot": robot.name, "joint_names": list(robot.joint_names),
-            **({"body_names": names} if (names := fmt.body_names(robot, checked)) is not None else {}),
-            "store": str(corpus.path), "selection": selection, "chosen_by": chosen_by,
-            "limmt_version": limmt.__version__, "library": library,
+            **({"body_names": names} if (names := fmt.body_names(robot, options)) is not None else {}),
+            **origin, "limmt_version": limmt.__version__, "library": library,
             "clips": [dataclasses.asdict(entry) for entry in entries],
         }
         (staging / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
@@ -124,13 +167,18 @@ def export_clips(
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    return ExportRun(format=fmt.name, out=out, selection=selection, clips=len(entries),
+    return ExportRun(format=fmt.name, out=out, selection=origin["selection"], clips=len(entries),
                      files=tuple(entry.file for entry in entries), manifest=out / MANIFEST,
                      seconds=time.perf_counter() - started)
 
 
-def _chosen(corpus: Corpus, selection: str | None) -> tuple[np.ndarray, str]:
-    """The clip indices to export and what chose them (``selections/<name>``, the keep column, or ``all``)."""
+def chosen_clips(corpus: Corpus, selection: str | None) -> tuple[np.ndarray, str]:
+    """The indices of the clips a command works on when given ``selection`` (None: every clip Stage I kept, every
+    clip of an unscored store), and what chose them (``selections/<name>``, the keep column, or ``all``).
+
+    Raises:
+        LimmtError: for an unknown selection, or a keep column that does not cover the store.
+    """
     if selection is not None:
         return corpus.read_selection(selection), f"selections/{selection}"
     if not any(column.path == KEEP for column in corpus.columns()):
@@ -142,15 +190,12 @@ def _chosen(corpus: Corpus, selection: str | None) -> tuple[np.ndarray, str]:
     return np.flatnonzero(keep), KEEP
 
 
-def _write_clips(corpus: Corpus, fmt: MotionFormat, options: WriteOptions, indices: np.ndarray, folder: Path,
-                 on_progress: Callable[[int, int], None] | None) -> list[ExportEntry]:
-    robot = corpus.robot
-    clip_ids = corpus.clip_column("clip_id")
+def _write_clips(fmt: MotionFormat, options: WriteOptions, robot: RobotSpec, clips: Iterable[tuple[str, Clip]],
+                 total: int, folder: Path, on_progress: Callable[[int, int], None] | None) -> list[ExportEntry]:
     suffix = fmt.suffixes[0]
     taken: set[str] = {MANIFEST.lower()}
     entries = []
-    for done, (index, clip) in enumerate(zip(indices.tolist(), corpus.iter_clips(indices)), 1):
-        clip_id = str(clip_ids[index])
+    for done, (clip_id, clip) in enumerate(clips, 1):
         file = _file_name(clip.name, clip_id, suffix, taken)
         # Resampled here, once, so the manifest can give the frames written; the writer then finds the rate it wants.
         written = resample_clip(clip, fmt.export_fps(clip, options))
@@ -158,7 +203,7 @@ def _write_clips(corpus: Corpus, fmt: MotionFormat, options: WriteOptions, indic
         entries.append(ExportEntry(file=file, name=clip.name, clip_id=clip_id, source=clip.source, fps=written.fps,
                                    frames=written.length, missing_joints=clip.missing_joints))
         if on_progress is not None:
-            on_progress(done, len(indices))
+            on_progress(done, total)
     return entries
 
 

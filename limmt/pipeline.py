@@ -37,7 +37,7 @@ from limmt.plugins.registry import Registry
 from limmt.spec import Spec
 
 LOCK_NAME = "limmt.lock"
-STAGES = ("ingest", "score", "embed", "select", "export", "report")
+STAGES = ("ingest", "retarget", "score", "embed", "select", "export", "track", "report")
 """The stages in the order they run (the paper's: filter before embedding, complexity last)."""
 
 Progress = Callable[[int, int | None, str], None]
@@ -155,14 +155,31 @@ def _requires(spec: Spec, stage: str, why: str, needed: str) -> None:
                          f"(e.g. '{needed}: {{type: ...}}')")
 
 
-def plan_steps(spec: Spec, store: Path, registry: Registry, *, ingest: Step | None = None) -> list[Step]:
+def corpus_steps(spec: Spec, store: Path, registry: Registry) -> list[Step]:
+    """The steps that make the robot corpus at ``store``: ingest, and with a ``retarget`` stage, ingest of the human
+    files into the human store and their retargeting into ``store``; keyed."""
+    if spec.retarget is None:
+        steps = [Step("ingest", "ingest", _source_config(spec, store, registry))]
+    else:
+        human = spec.retarget.human_store or store.with_name("human.zarr")
+        steps = [Step("ingest", "ingest", _source_config(spec, human, registry)),
+                 Step("retarget", "retarget", {**_dump(spec.retarget), "human_store": str(human),
+                                               "store": str(store)}, ("ingest",))]
+    keys: dict[str, str] = {}
+    for step in steps:
+        step.key = keys[step.name] = _key(step, keys)
+    return steps
+
+
+def plan_steps(spec: Spec, store: Path, registry: Registry, *, upstream: list[Step] | None = None) -> list[Step]:
     """The steps of one run, in order, with their keys. A run of a sweep that shares the base run's corpus passes
-    that run's ``ingest`` step: its key is then the input of this run's score."""
-    own_ingest = ingest is None
-    ingest = ingest or Step("ingest", "ingest", _source_config(spec, store, registry))
-    steps = [ingest] if own_ingest else []
+    that run's corpus steps as ``upstream``: their keys are then the inputs of this run's score."""
+    own = upstream is None
+    made = corpus_steps(spec, store, registry) if own else upstream
+    steps = list(made) if own else []
+    corpus = made[-1].name
     if spec.score is not None:
-        steps.append(Step("score", "score", _dump(spec.score), ("ingest",)))
+        steps.append(Step("score", "score", _dump(spec.score), (corpus,)))
     if spec.embed is not None:
         _requires(spec, "embed", "trains on the clips Stage I keeps", "score")
         steps.append(Step("embed", "embed", _dump(spec.embed), ("score",)))
@@ -174,12 +191,21 @@ def plan_steps(spec: Spec, store: Path, registry: Registry, *, ingest: Step | No
         _requires(spec, "export", "writes the clips Stage I kept (or a selection of them)", "score")
         source = f"select.{entry.selection}" if entry.selection else "score"
         steps.append(Step(f"export.{index}", "export", {**_dump(entry), "out": str(entry.folder)}, (source,)))
+    if spec.track is not None:
+        _requires(spec, "track", "trains on selections", "select")
+        block = spec.track
+        settings = {k: v for k, v in _dump(block).items() if k != "selections"}
+        for name in block.selections or list(spec.select):
+            test = block.test or name
+            uses = tuple(dict.fromkeys((f"select.{name}", f"select.{test}")))
+            config = {**settings, "selection": name, "test": test}
+            steps.append(Step(f"track.{name}", "track", config, uses))
     if spec.report is not None:
         _requires(spec, "report", "shows Stage I's results", "score")
-        upstream = ("ingest", *(s.name for s in steps if s.stage != "ingest"))
-        steps.append(Step("report", "report", _dump(spec.report), upstream))
-    keys = {"ingest": _key(ingest, {})} if not own_ingest else {}
-    for step in steps:
+        before = (corpus, *(s.name for s in steps if s.stage not in ("ingest", "retarget")))
+        steps.append(Step("report", "report", _dump(spec.report), before))
+    keys = {step.name: step.key for step in made}
+    for step in steps[len(made) if own else 0:]:
         step.key = _key(step, keys)
         keys[step.name] = step.key
     return steps
@@ -199,17 +225,17 @@ def _plan(spec: Spec, spec_path: Path, run_dir: Path, registry: Registry) -> tup
     store = spec.corpus.store or run_dir / "corpus.zarr"
     if not spec.sweep_points:
         return None, [_Run(None, {}, spec, run_dir, store, None, plan_steps(spec, store, registry))]
-    ingest = Step("ingest", "ingest", _source_config(spec, store, registry))
-    ingest.key = _key(ingest, {})
-    base = _Run(None, {}, spec, run_dir, store, None, [ingest])
+    made = corpus_steps(spec, store, registry)
+    base = _Run(None, {}, spec, run_dir, store, None, made)
     runs = []
     for point in spec.sweep_points:
         point_dir = run_dir / point.label
-        if point.spec.corpus == spec.corpus:  # the sweep leaves the corpus alone: a view of the shared one
-            steps = plan_steps(point.spec, store, registry, ingest=ingest)
+        if (point.spec.corpus, point.spec.retarget) == (spec.corpus, spec.retarget):
+            # The sweep leaves the corpus alone: each run writes into a view of the shared one.
+            steps = plan_steps(point.spec, store, registry, upstream=made)
             runs.append(_Run(point.label, point.values, point.spec, point_dir, point_dir / "corpus.zarr", store,
                              steps))
-            runs[-1].keys["ingest"] = ingest.key
+            runs[-1].keys.update({step.name: step.key for step in made})
         else:  # a swept corpus: the run builds its own
             own = point.spec.corpus.store if point.spec.corpus.store != spec.corpus.store else None
             own = own or point_dir / "corpus.zarr"
@@ -249,7 +275,7 @@ def _new_lock(run: _Run, spec_path: Path, text: str) -> dict[str, Any]:
     old = read_lock(run.run_dir)
     return {"limmt_version": limmt.__version__,
             "spec": {"path": str(spec_path), "sha256": hashlib.sha256(text.encode()).hexdigest()},
-            "store": str(run.store), "view_of": str(run.base) if run.base else None,
+            "run_dir": str(run.run_dir), "store": str(run.store), "view_of": str(run.base) if run.base else None,
             "sweep": {"label": run.label, "values": run.values} if run.label else None,
             "plugins": _plugin_versions(), "stages": old.get("stages", {})}
 
@@ -261,8 +287,9 @@ def _intact(step: Step, record: dict[str, Any], store: Path, run_dir: Path) -> b
     """Whether the outputs ``record`` lists are still there as that step left them."""
     outputs = record.get("outputs", {})
     try:
-        if step.stage == "ingest":
-            return store.exists() and corpus_digest(Corpus.open(store)) == outputs.get("digest")
+        if step.stage in ("ingest", "retarget"):
+            made = Path(step.config["store"])
+            return made.exists() and corpus_digest(Corpus.open(made)) == outputs.get("digest")
         if step.stage in ("score", "embed"):
             present = {info.path: info.producer.get("config_hash") for info in Corpus.open(store).columns()}
             return bool(outputs.get("columns")) and all(present.get(path) == stamp
@@ -329,11 +356,11 @@ class _Context:
 
 def _ingest(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
     source = run.spec.corpus.source
-    store = run.store
+    store = Path(step.config["store"])
     problems: list[list[str]] = []
     if source is not None and source.type == "synthetic":
         if store.exists():
-            _remove_generated_store(store)
+            _remove_generated_store(store, "synthetic")
         from limmt.synthetic import write_corpus
 
         write_corpus(store, source.clips, source.seed, fps=source.fps, artifact_share=source.artifact_share,
@@ -345,7 +372,8 @@ def _ingest(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
 
         report = import_files(source.paths, store, registry=ctx.registry, robot=load_robot("g1"),
                               format_name=None if source.format == "auto" else source.format, source=source.source,
-                              split=source.split, strict=source.strict, provenance={"command": "limmt apply"},
+                              split=source.split, strict=source.strict, body_model=source.body_model,
+                              provenance={"command": "limmt apply"},
                               on_file=lambda path, done, total: ctx.tell(done, total, path.name))
         problems = [list(problem) for problem in report.failures]
         if not store.exists():
@@ -357,17 +385,40 @@ def _ingest(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
             "failed_files": problems}
 
 
-def _remove_generated_store(store: Path) -> None:
-    """Delete a store the synthetic source made before (its clips are regenerated), refusing any other store."""
+def _remove_generated_store(store: Path, maker: str) -> None:
+    """Delete a store that ``maker`` (the synthetic source, or a retarget) made before, as the step makes it again,
+    refusing any other store."""
     try:
-        created = Corpus.open(store).provenance[0]
-    except (LimmtError, IndexError):
-        created = {}
-    if "synthetic" not in created and not any("synthetic" in record for record in Corpus.open(store).provenance):
-        raise LimmtError(f"{store} exists and was not generated by the synthetic source; the spec would replace "
-                         f"it, so remove it by hand or point corpus.store elsewhere")
+        records = Corpus.open(store).provenance
+    except LimmtError:
+        records = []
+    if not any(maker in record for record in records):
+        what = "the synthetic source" if maker == "synthetic" else "a retarget"
+        raise LimmtError(f"{store} exists and was not generated by {what}; the spec would replace it, so remove it "
+                         f"by hand or point the spec elsewhere")
     for path in (store, store.with_name(store.name + ".models"), store.with_name(store.name + ".partial")):
         shutil.rmtree(path, ignore_errors=True)
+
+
+def _retarget(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
+    from limmt.retarget.retargeter import RetargetConfig
+    from limmt.retargeting import journal_path, retarget_corpus
+    from limmt.robot import load_robot
+
+    section = run.spec.retarget
+    store = Path(step.config["store"])
+    # An interrupted retarget of the same key goes on; anything else in the store is replaced (apply made it).
+    last = run.lock["stages"].get(step.name, {})
+    resume = journal_path(store).exists() and not forced and last.get("key") == step.key
+    if store.exists() and not resume:
+        _remove_generated_store(store, "retarget_of")
+    done = retarget_corpus(Corpus.open(Path(step.config["human_store"])), store, load_robot(section.robot),
+                           ctx.executor, config=RetargetConfig(**section.model_dump(exclude={"robot", "human_store"})),
+                           resume=resume, on_progress=lambda clips, frames, total, _: ctx.tell(clips, total,
+                                                                                                "retargeting"))
+    corpus = Corpus.open(store)
+    return {"digest": corpus_digest(corpus), "clips": corpus.n_clips, "frames": corpus.n_frames,
+            "failed": [list(failure) for failure in done.failures]}
 
 
 def _score(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
@@ -420,6 +471,24 @@ def _export(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
     return {"file": str(Path(entry.folder) / "export.json"), "out": str(out), "clips": result.clips}
 
 
+def _track(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
+    from limmt.spec import TrackSection
+    from limmt.tracking import strict_json, track
+
+    block = run.spec.track
+    corpus = Corpus.open(run.store)
+    name, test = step.config["selection"], step.config["test"]
+    train = corpus.read_clips(corpus.read_selection(name))
+    tested = train if test == name else corpus.read_clips(corpus.read_selection(test))
+    settings = block.model_dump(mode="json", exclude=set(TrackSection.model_fields))
+    folder = run.run_dir / "track" / name
+    ctx.tell(0, None, f"tracking {name}")
+    done = track(settings, train, tested, folder, corpus.robot, seeds=block.seeds, rule=block.rule,
+                 labels={"selection": name, "test": test})
+    return strict_json({"file": str(done.results.relative_to(run.run_dir)), "learns": done.learns,
+                        **{figure: stat.mean for figure, stat in done.summary.items()}})
+
+
 def _report(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
     from limmt.report import build_report
 
@@ -432,8 +501,8 @@ def _report(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
     return {"file": str(run.spec.report.out)}
 
 
-_RUNNERS = {"ingest": _ingest, "score": _score, "embed": _embed, "select": _select, "export": _export,
-            "report": _report}
+_RUNNERS = {"ingest": _ingest, "retarget": _retarget, "score": _score, "embed": _embed, "select": _select,
+            "export": _export, "track": _track, "report": _report}
 
 
 def _find_shared(step: Step, runs: list[_Run], current: _Run,
@@ -577,7 +646,8 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
     hooks = hooks or OnStep()
     spec = load_spec(spec_path, registry)
     text = spec_path.read_text(encoding="utf-8")
-    if from_stage is not None and from_stage not in STAGES and not from_stage.startswith(("select.", "export.")):
+    if from_stage is not None and from_stage not in STAGES and not from_stage.startswith(("select.", "export.",
+                                                                                          "track.")):
         raise UnknownChoiceError("stage", from_stage, STAGES)
     top = run_directory(spec, spec_path, run_dir)
     base, runs = _plan(spec, spec_path, top, registry)
@@ -596,11 +666,17 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
             base.lock["sweep"] = {"runs": [{"label": r.label, "dir": str(r.run_dir), "values": r.values}
                                            for r in runs]}
             outcomes.append(_execute(base, every, ctx, from_stage, force, dry_run, hooks, fresh))
-            digest = None if dry_run else base.lock["stages"]["ingest"]["outputs"]["digest"]
+            digest = None if dry_run else base.lock["stages"][base.steps[-1].name]["outputs"]["digest"]
         for run in runs:
             if base is not None and not dry_run:
                 _ensure_view(run, digest)
             outcomes.append(_execute(run, every, ctx, from_stage, force, dry_run, hooks, fresh))
+        if base is not None and not dry_run and spec.report is not None and spec.track is not None:
+            from limmt.report import build_sweep_report
+
+            # Cheap (it reads the runs' results), so written every time rather than cached.
+            build_sweep_report([(run.label, run.values, run.lock) for run in runs], top / "sweep.html",
+                               title=spec.report.title or f"limmt sweep {top}")
     finally:
         ctx.close()
     return outcomes

@@ -1,8 +1,10 @@
-"""Offscreen pictures of clips: frames, GIF and MP4 videos, and PNG contact sheets, rendered with MuJoCo.
+"""Offscreen pictures of clips: frames, GIF and MP4 videos, and PNG contact sheets, rendered with MuJoCo; human
+clips as stick figures drawn with matplotlib, alone or above their robot clip (:func:`side_by_side`).
 
 Poses are set with forward kinematics only (no physics), on the robot's scene (floor, light, sky). By default the
 camera follows the root body (the G1's pelvis) horizontally, from the front-right and slightly above, at a fixed
-look-at height, so walking does not make the floor bob.
+look-at height, so walking does not make the floor bob. Human stick figures are seen from the same direction, the
+camera following their root (pelvis or hips) the same way.
 
 OpenGL backend: MuJoCo picks it from ``MUJOCO_GL`` (``egl``, ``osmesa`` or ``glfw``). When that is unset this
 module uses ``egl``, which renders headless (on a GPU, or on the CPU with Mesa); ``osmesa`` is the pure-software
@@ -13,9 +15,10 @@ from __future__ import annotations
 
 import functools
 import importlib
+import itertools
 import math
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +26,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
+from limmt.retarget.human import HumanMotion
 
 _BACKENDS_HINT = ("set MUJOCO_GL to egl (headless; needs libEGL, e.g. Mesa's libegl1), osmesa (software; "
                   "apt-get install libosmesa6) or glfw (needs a display)")
@@ -214,6 +218,40 @@ def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float, width: int,
     writer.close()
 
 
+def _check_grid(frames: int, columns: int) -> None:
+    if frames < 1 or columns < 1:
+        raise LimmtError(f"a contact sheet needs at least one frame and one column, got {frames} and {columns}")
+
+
+def _even_indices(length: int, frames: int) -> np.ndarray:
+    """``min(frames, length)`` evenly spaced frame indices of a clip of ``length`` frames, first and last
+    included."""
+    return np.rint(np.linspace(0, length - 1, min(frames, length))).astype(np.int64)
+
+
+def _grid(images: Iterable[np.ndarray], labels: Sequence[str], columns: int, width: int, height: int) -> Image.Image:
+    """Paste ``width`` x ``height`` images row by row, ``columns`` to a row, each with its label at the top left."""
+    columns = min(columns, len(labels))
+    rows = math.ceil(len(labels) / columns)
+    sheet = Image.new("RGB", (columns * width, rows * height), "white")
+    draw = ImageDraw.Draw(sheet)
+    font = ImageFont.load_default(size=max(10, height // 20))
+    for cell, (label, image) in enumerate(zip(labels, images)):
+        x, y = (cell % columns) * width, (cell // columns) * height
+        sheet.paste(Image.fromarray(image), (x, y))
+        # White on a dark box: readable over the pale sky and floor as well as over the figure.
+        left, top, right, bottom = draw.textbbox((x + 6, y + 4), label, font=font)
+        draw.rectangle((left - 4, top - 3, right + 4, bottom + 3), fill=(40, 40, 48))
+        draw.text((x + 6, y + 4), label, font=font, fill="white")
+    return sheet
+
+
+def _save_png(sheet: Image.Image, path: str | Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(path, format="PNG")
+
+
 def contact_sheet(clip: Clip, path: str | Path, *, frames: int = 8, columns: int = 4, width: int = 320,
                   height: int = 320, camera: str | None = None, robot: str = "g1") -> None:
     """Write a PNG grid of evenly spaced frames of a clip, each labelled with its time.
@@ -227,24 +265,198 @@ def contact_sheet(clip: Clip, path: str | Path, *, frames: int = 8, columns: int
         width, height: size of each frame in pixels.
         camera, robot: as for :func:`render_frames`.
     """
-    if frames < 1 or columns < 1:
-        raise LimmtError(f"a contact sheet needs at least one frame and one column, got {frames} and {columns}")
-    count = min(frames, clip.length)
-    indices = np.rint(np.linspace(0, clip.length - 1, count)).astype(np.int64)
-    columns = min(columns, count)
-    rows = math.ceil(count / columns)
-    sheet = Image.new("RGB", (columns * width, rows * height), "white")
-    draw = ImageDraw.Draw(sheet)
-    font = ImageFont.load_default(size=max(10, height // 20))
+    _check_grid(frames, columns)
+    indices = _even_indices(clip.length, frames)
     images = render_frames(clip.qpos[indices], width=width, height=height, camera=camera, robot=robot)
-    for cell, (index, image) in enumerate(zip(indices, images)):
-        x, y = (cell % columns) * width, (cell // columns) * height
-        sheet.paste(Image.fromarray(image), (x, y))
-        label = f"{index / clip.fps:.2f} s"
-        # White on a dark box: readable over the pale sky and floor as well as over the robot.
-        left, top, right, bottom = draw.textbbox((x + 6, y + 4), label, font=font)
-        draw.rectangle((left - 4, top - 3, right + 4, bottom + 3), fill=(40, 40, 48))
-        draw.text((x + 6, y + 4), label, font=font, fill="white")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    sheet.save(path, format="PNG")
+    _save_png(_grid(images, [f"{i / clip.fps:.2f} s" for i in indices], columns, width, height), path)
+
+
+# ---------------------------------------------------------------------------------------------- human motion
+
+# A human is drawn from the robot's follow camera scaled by 4/3, about a 1.7 m human's height over the G1's 1.3 m:
+# the camera looks from the same direction, and a human appears as large in its panel as the robot in its own, so
+# the two rows of a side-by-side sheet compare pose for pose.
+_HUMAN_SCALE = 4.0 / 3.0
+_FOVY = 45.0  # deg; the vertical view of the G1 scene's free camera (its <visual><global fovy>)
+_NEAR = 0.05  # m; the near plane: floor lines behind it are cut there, not projected through the eye
+
+_SKY = "#e9eef4"
+_FLOOR = "#d6d2c8"
+_GRID = "#b3ada0"
+_SHADOW = "#a49e92"
+_SIDE_COLOURS = {"left": "#1f6fd1", "right": "#d9480f", "centre": "#3a3a44"}
+"""Bone colours: each bone takes the side of its child joint, told by the joint's name (``left...``, ``L_...``)."""
+_GRID_STEP = 0.5  # m between floor lines
+_GRID_REACH = 3.0  # m from the root to the last floor line drawn
+
+
+def joint_side(name: str) -> str:
+    """``left``, ``right`` or ``centre``, from a joint name such as ``LeftUpLeg``, ``left_hip`` or ``L_Hip``."""
+    lowered = name.lower()
+    for side, prefixes in (("left", ("left", "l_")), ("right", ("right", "r_"))):
+        if lowered.startswith(prefixes):
+            return side
+    return "centre"
+
+
+class _FollowView:
+    """The pinhole camera of :func:`render_frames`'s follow view (MuJoCo's free camera: azimuth, elevation and
+    distance about a look-at point), for drawing the same view with matplotlib."""
+
+    def __init__(self, lookat: np.ndarray, width: int, height: int, scale: float) -> None:
+        azimuth, elevation = math.radians(_FOLLOW_AZIMUTH), math.radians(_FOLLOW_ELEVATION)
+        self.forward = np.array([math.cos(elevation) * math.cos(azimuth), math.cos(elevation) * math.sin(azimuth),
+                                 math.sin(elevation)])
+        self.right = np.cross(self.forward, [0.0, 0.0, 1.0])
+        self.right /= np.linalg.norm(self.right)
+        self.up = np.cross(self.right, self.forward)
+        self.eye = lookat - _FOLLOW_DISTANCE * scale * self.forward
+        self.focal = height / 2 / math.tan(math.radians(_FOVY) / 2)
+        self.centre = np.array([width / 2, height / 2])
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        """(...,) distance of (..., 3) world points along the view direction."""
+        return (points - self.eye) @ self.forward
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """(..., 2) pixel coordinates (x right, y down) of (..., 3) world points in front of the camera."""
+        relative = points - self.eye
+        depth = relative @ self.forward
+        return self.centre + self.focal * np.stack([relative @ self.right, -(relative @ self.up)], axis=-1) \
+            / depth[..., None]
+
+    def clip_segments(self, segments: np.ndarray) -> np.ndarray:
+        """(S', 2, 3) the parts of (S, 2, 3) world segments in front of the near plane."""
+        depth = self.depth(segments)
+        seen = (depth > _NEAR).any(axis=1)
+        segments, depth = segments[seen].copy(), depth[seen]
+        for end in (0, 1):
+            behind = depth[:, end] <= _NEAR
+            t = (_NEAR - depth[behind, end]) / (depth[behind, 1 - end] - depth[behind, end])
+            segments[behind, end] += t[:, None] * (segments[behind, 1 - end] - segments[behind, end])
+        return segments
+
+    def clip_polygon(self, corners: np.ndarray) -> np.ndarray:
+        """(K', 3) the part of a convex (K, 3) world polygon in front of the near plane (Sutherland-Hodgman)."""
+        kept = []
+        depth = self.depth(corners)
+        for i in range(len(corners)):
+            j = (i + 1) % len(corners)
+            if depth[i] > _NEAR:
+                kept.append(corners[i])
+            if (depth[i] > _NEAR) != (depth[j] > _NEAR):
+                t = (_NEAR - depth[i]) / (depth[j] - depth[i])
+                kept.append(corners[i] + t * (corners[j] - corners[i]))
+        return np.array(kept).reshape(-1, 3)
+
+
+def render_human_frames(motion: HumanMotion, indices: Sequence[int] | np.ndarray, *, width: int = 320,
+                        height: int = 320) -> Iterator[np.ndarray]:
+    """Draw frames of a human clip as stick figures with matplotlib (Agg; no OpenGL needed).
+
+    Each frame shows the bones (joint to parent; left side blue, right side orange, spine and head dark grey), their
+    shadow straight below on the floor, and a floor with a 0.5 m grid fixed in the world (so travel shows as the grid
+    sliding), seen from the robot's follow camera (see :func:`render_frames`) scaled for a human's size.
+
+    Args:
+        motion: the clip; positions in metres, z up.
+        indices: the frames to draw.
+        width, height: image size in pixels.
+
+    Returns:
+        An iterator of (height, width, 3) uint8 RGB images, one per index.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.figure import Figure
+
+    if width < 1 or height < 1:
+        raise LimmtError(f"image size must be at least 1x1, got {width}x{height}")
+    skeleton = motion.skeleton
+    children = np.flatnonzero(np.asarray(skeleton.parents) >= 0)
+    parents = np.asarray(skeleton.parents)[children]
+    colours = np.array([_SIDE_COLOURS[joint_side(skeleton.joints[child])] for child in children])
+    figure = Figure(figsize=(width / 100, height / 100), dpi=100, facecolor=_SKY)
+    canvas = FigureCanvasAgg(figure)
+    axes = figure.add_axes((0, 0, 1, 1))
+    bone_width = max(2.0, height / 64) * 72 / 100  # points at 100 dpi
+    steps = np.arange(-_GRID_REACH, _GRID_REACH + 1e-9, _GRID_STEP)
+    for index in indices:
+        pose = np.asarray(motion.positions[index], dtype=np.float64)
+        root = pose[0]
+        view = _FollowView(np.array([root[0], root[1], _FOLLOW_HEIGHT * _HUMAN_SCALE]), width, height, _HUMAN_SCALE)
+        axes.clear()
+        axes.set_axis_off()
+        axes.set_xlim(0, width)
+        axes.set_ylim(height, 0)
+        # A floor far wider than the view, so its edge is the horizon; grid lines at world multiples of 0.5 m.
+        floor = view.clip_polygon(np.array([[root[0] + dx, root[1] + dy, 0.0]
+                                            for dx, dy in ((-1e3, -1e3), (1e3, -1e3), (1e3, 1e3), (-1e3, 1e3))]))
+        axes.add_collection(PolyCollection([view.project(floor)], facecolors=_FLOOR, edgecolors="none"))
+        base = np.round(root[:2] / _GRID_STEP) * _GRID_STEP
+        lines = [[(base[0] + a, base[1] - _GRID_REACH, 0), (base[0] + a, base[1] + _GRID_REACH, 0)] for a in steps]
+        lines += [[(base[0] - _GRID_REACH, base[1] + a, 0), (base[0] + _GRID_REACH, base[1] + a, 0)] for a in steps]
+        grid = view.clip_segments(np.array(lines, dtype=np.float64))
+        axes.add_collection(LineCollection(view.project(grid), colors=_GRID, linewidths=0.6))
+        bones = np.stack([pose[parents], pose[children]], axis=1)
+        shadow = bones * [1.0, 1.0, 0.0]
+        axes.add_collection(LineCollection(view.project(view.clip_segments(shadow)), colors=_SHADOW,
+                                           linewidths=bone_width, capstyle="round"))
+        # Far bones first, so a limb in front of the body covers it.
+        visible = (view.depth(bones) > _NEAR).all(axis=1)
+        order = np.argsort(-view.depth(bones).mean(axis=1)[visible])
+        axes.add_collection(LineCollection(view.project(bones[visible][order]), colors=colours[visible][order],
+                                           linewidths=bone_width, capstyle="round"))
+        canvas.draw()
+        # figsize in inches can round a pixel off; the image is resized to exactly width x height then.
+        image = np.asarray(canvas.buffer_rgba())[..., :3]
+        if image.shape[:2] != (height, width):
+            image = np.asarray(Image.fromarray(image).resize((width, height)))
+        yield image.copy()
+
+
+def _label(seconds: float, row: str = "") -> str:
+    return f"{row} {seconds:.2f} s" if row else f"{seconds:.2f} s"
+
+
+def human_sheet(motion: HumanMotion, path: str | Path, *, frames: int = 8, columns: int = 4, width: int = 320,
+                height: int = 320) -> None:
+    """Write a PNG grid of evenly spaced frames of a human clip as stick figures, each labelled with its time.
+
+    Args:
+        motion: the clip.
+        path: the PNG to write.
+        frames, columns, width, height: as for :func:`contact_sheet`.
+    """
+    _check_grid(frames, columns)
+    indices = _even_indices(motion.length, frames)
+    images = render_human_frames(motion, indices, width=width, height=height)
+    _save_png(_grid(images, [_label(i / motion.fps) for i in indices], columns, width, height), path)
+
+
+def side_by_side(motion: HumanMotion, clip: Clip, path: str | Path, *, frames: int = 6, width: int = 320,
+                 height: int = 320, robot: str = "g1") -> None:
+    """Write a PNG of a human clip (top row, stick figures) above its robot clip (bottom row, rendered) at the same
+    times, to judge a retarget by eye.
+
+    The times are evenly spaced over the shorter of the two clips, first and last included; each row shows its own
+    frame nearest each time (the clips may have different rates), labelled with that frame's time.
+
+    Args:
+        motion: the human clip.
+        clip: the robot clip, e.g. ``motion`` retargeted; its qpos must fit ``robot``.
+        path: the PNG to write: ``frames * width`` pixels wide, ``2 * height`` high.
+        frames: how many times to show (at most either clip's length).
+        width, height: size of each panel in pixels.
+        robot: the robot whose scene is rendered.
+    """
+    _check_grid(frames, 1)
+    count = min(frames, motion.length, clip.length)
+    duration = min((motion.length - 1) / motion.fps, (clip.length - 1) / clip.fps)
+    times = np.linspace(0.0, duration, count)
+    human = np.minimum(np.rint(times * motion.fps).astype(np.int64), motion.length - 1)
+    robot_frames = np.minimum(np.rint(times * clip.fps).astype(np.int64), clip.length - 1)
+    images = itertools.chain(render_human_frames(motion, human, width=width, height=height),
+                             render_frames(clip.qpos[robot_frames], width=width, height=height, robot=robot))
+    labels = [_label(i / motion.fps, "human") for i in human] + [_label(i / clip.fps, robot) for i in robot_frames]
+    _save_png(_grid(images, labels, count, width, height), path)

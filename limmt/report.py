@@ -18,6 +18,7 @@ Sections, each replaced by a one-line note naming the command that produces its 
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 import io
 import json
@@ -138,6 +139,59 @@ def build_report(corpus: Corpus, out: Path, *, title: str | None = None,
     return summary
 
 
+def build_sweep_report(runs: Sequence[tuple[str, dict[str, Any], dict[str, Any]]], out: Path, *,
+                       title: str) -> dict[str, Any]:
+    """The page of a sweep's tracking results: per run (its label, swept values and lock), the SR, MPJPE and MPKPE of
+    each tracked selection, in a table, and plotted against the swept value when one numeric key was swept (e.g.
+    SR and MPJPE against the data ratio). Writes ``out`` and its JSON beside it; returns the summary."""
+    from limmt import metrics
+
+    rows, series = [], {}
+    keys = sorted({key for _, values, _ in runs for key in values})
+    for label, values, lock in runs:
+        for step, record in lock.get("stages", {}).items():
+            if record.get("stage") != "track" or record.get("status") != "done":
+                continue
+            result = json.loads((Path(lock["run_dir"]) / record["outputs"]["file"]).read_text())
+            stats = metrics.over_seeds([metrics.Aggregate(**seed["aggregate"]) for seed in result["seeds"]])
+            row = {"run": label, **values, "selection": step.removeprefix("track."), "tracker": result["tracker"],
+                   **{name: dataclasses.asdict(stat) for name, stat in stats.items()}}
+            rows.append(row)
+            if len(keys) == 1 and isinstance(values[keys[0]], (int, float)):
+                series.setdefault(row["selection"], []).append((values[keys[0]], stats))
+    summary = _jsonable({"title": title, "swept": keys, "rows": rows})
+    figures = ""
+    if series:
+        figure = Figure(figsize=(10, 3.6), layout="constrained")
+        axes = figure.subplots(1, 2)
+        for number, (selection, points) in enumerate(sorted(series.items())):
+            points.sort(key=lambda point: point[0])
+            x = [point[0] for point in points]
+            for ax, name, label in ((axes[0], "success_rate", "SR"), (axes[1], "mpjpe_success", "MPJPE (rad)")):
+                mean = [point[1][name].mean for point in points]
+                spread = [point[1][name].std or 0.0 for point in points]
+                ax.errorbar(x, mean, yerr=spread, marker="o", capsize=3, color=_COLOURS[number % len(_COLOURS)],
+                            label=selection)
+                ax.set_xlabel(keys[0])
+                ax.set_ylabel(label)
+                if all(value > 0 for value in x) and max(x) / min(x) > 20:
+                    ax.set_xscale("log")
+        axes[0].legend(fontsize=8)
+        figures = _figure_html(figure, f"SR and MPJPE against {keys[0]}")
+    table = _table(["run", *keys, "selection", "tracker", *metrics.COLUMNS],
+                   [[row["run"], *(row.get(key) for key in keys), row["selection"], row["tracker"],
+                     metrics.Stat(**row["success_rate"]).format(3), metrics.Stat(**row["mpjpe_success"]).format(3),
+                     metrics.Stat(**row["mpkpe_global_success"]).format(2)] for row in rows],
+                   "l" * (len(keys) + 3) + "rrr") if rows else _note("No run of the sweep has tracking results yet.")
+    meta = {"store": f"{len(runs)} runs", "limmt_version": limmt.__version__,
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(_page(title, meta, [("tracking", "Tracking across the sweep", figures + table)]), encoding="utf-8")
+    out.with_suffix(".json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    return summary
+
+
 def locate_run(run: Path) -> tuple[Path, dict[str, Any] | None, Path]:
     """What ``limmt report RUN`` reads: ``(store, lock, default out)`` for a run directory of ``limmt apply``
     (holding ``limmt.lock``) or for a corpus store (no lock; the report goes beside it as ``<store>.report.html``)."""
@@ -186,6 +240,7 @@ class _Report:
             ("ars", "Adaptive Ratio Selection: explained variance", self.ars),
             ("composition", "Composition", self.composition),
             ("gallery", "Most and least complex chosen clips", self.gallery),
+            ("tracking", "Tracking", self.tracking),
             ("run", "Run stages", self.run),
         ]
         made = []
@@ -658,6 +713,45 @@ class _Report:
         return sheets
 
     # ------------------------------------------------------------------------------------------ the run
+
+    def tracking(self) -> str:
+        """The ``track`` stage's results (``track/<selection>/metrics.json`` of the run): the paper's table of SR,
+        MPJPE and MPKPE per training selection, and per clip the frames tracked and where it failed."""
+        from limmt import metrics
+
+        steps = {name: record for name, record in (self.lock or {}).get("stages", {}).items()
+                 if record.get("stage") == "track" and record.get("status") == "done"}
+        if not steps:
+            raise _Skip("No tracking results: add a `track:` stage to the spec (e.g. `track: {type: pd-replay}`).")
+        folder = Path(self.lock.get("run_dir", "."))
+        results = {name.removeprefix("track."): json.loads((folder / record["outputs"]["file"]).read_text())
+                   for name, record in steps.items()}
+        rows = {name: [metrics.Aggregate(**seed["aggregate"]) for seed in result["seeds"]]
+                for name, result in results.items()}
+        table = metrics.metrics_table(rows)
+        local = metrics.metrics_table(rows, mpkpe="local")
+        probe = [result["tracker"] for result in results.values() if not result["learns"]]
+        self.summary["tracking"] = {"table": table.to_dict(), "local": local.to_dict(),
+                                    "runs": {name: {k: v for k, v in result.items() if k != "seeds"}
+                                             for name, result in results.items()}}
+        html_rows = [[name, *(stat.format(digits) for stat, digits in zip(stats, metrics.DIGITS, strict=True)),
+                      local_stats[2].format(2), str(results[name]["test"]), results[name]["test_clips"]]
+                     for (name, stats), (_, local_stats) in zip(table.rows, local.rows, strict=True)]
+        body = _table(["trained on", *metrics.COLUMNS, "MPKPE local (mm) ↓", "tested on", "test clips"], html_rows,
+                      "lrrrrlr")
+        body += (f"<p class='caption'>Termination rule {table.rule}; MPJPE and MPKPE over the frames of the "
+                 f"successful rollouts (PHC convention); mean ± std over seeds where there are several.</p>")
+        if probe:
+            body += _note(f"{', '.join(sorted(set(probe)))} does not learn: its figures are a feasibility probe "
+                          f"(how far physics follows each clip), not a tracking policy's.")
+        for name, result in results.items():
+            first = result["seeds"][0]["clips"]
+            body += f"<h3>{html.escape(name)}: per test clip (seed {result['seeds'][0]['seed']})</h3>"
+            body += _table(["clip", "frames", "tracked", "failed at", "MPJPE (rad)", "MPKPE (mm)"],
+                           [[c["clip"], c["frames"], f"{c['tracked'] / c['frames']:.0%}" if c["frames"] else "",
+                             c["failure_frame"], c["mpjpe"], c["mpkpe_global"]] for c in first],
+                           "lrrrrr")
+        return body
 
     def run(self) -> str:
         """The run record of ``limmt apply``: its spec, store and versions, and each step with its stage, status,

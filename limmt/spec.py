@@ -50,6 +50,7 @@ from limmt.errors import LimmtError, PluginError, SpecError, UnknownChoiceError
 from limmt.executor import DaskExecutorSpec, LocalExecutorSpec
 from limmt.plugins import get_registry
 from limmt.plugins.registry import KIND_SINGULAR, Component, Registry
+from limmt.retarget.retargeter import RetargetConfig
 
 STAGE_KINDS = {"score": "scorers", "embed": "embedders", "select": "samplers", "track": "trackers"}
 """The registry kind whose components each stage's ``type:`` names."""
@@ -73,6 +74,8 @@ class FilesSource(_Strict):
     source: str | None = Field(default=None, description="dataset label stored with each clip")
     split: str = Field(default="train", description="split label stored with each clip")
     strict: bool = Field(default=False, description="fail on the first unreadable file instead of skipping it")
+    body_model: Path | None = Field(default=None, description="licensed SMPL-family model files for human sources' "
+                                                              "exact shapes; default: the mean shape")
 
 
 class SyntheticSource(_Strict):
@@ -125,6 +128,45 @@ class SweepPoint:
     spec: Spec
 
 
+class RetargetSection(RetargetConfig):
+    """Retarget the human motion the source holds (AMASS, LaFAN1 BVH, PHUMA SMPL-X) to the robot: the files go
+    into a human store, and whole-body IK turns it into the corpus store the later stages read."""
+
+    robot: str = Field(default="g1", description="the robot to retarget to")
+    human_store: Path | None = Field(default=None, description="default: human.zarr beside the corpus store")
+
+
+class TrackSection(_Strict):
+    """The ``track`` stage's own keys, beside its tracker's settings: which selections to train on, what to test on,
+    the seeds and the termination rule of the success rate."""
+
+    selections: list[str] | None = Field(
+        default=None, description="selections to train a tracker on, one each; default: every selection of the spec")
+    test: str | None = Field(default=None, description="the selection to evaluate on; default: each training set")
+    seeds: list[int] = Field(default=[0], min_length=1, description="one training and evaluation per seed")
+    rule: Literal["phc", "beyondmimic", "twist2"] = Field(
+        default="phc", description="termination rule of the success rate (limmt.metrics)")
+
+    @field_validator("selections")
+    @classmethod
+    def _known_selections(cls, value: list[str] | None, info: ValidationInfo) -> list[str] | None:
+        names = (info.context or {}).get("selections")
+        for name in value or []:
+            if names is not None and name not in names:
+                hint = f"choose among: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
+                raise _error(f"unknown selection {name!r}; {hint}")
+        return value
+
+    @field_validator("test")
+    @classmethod
+    def _known_test(cls, value: str | None, info: ValidationInfo) -> str | None:
+        names = (info.context or {}).get("selections")
+        if value is not None and names is not None and value not in names:
+            hint = f"choose one of: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
+            raise _error(f"unknown selection {value!r}; {hint}")
+        return value
+
+
 class ReportSection(_Strict):
     """Write the HTML report (and its JSON summary beside it) into the run directory."""
 
@@ -139,6 +181,8 @@ class Spec(_Strict):
     corpus: CorpusSection = Field(description="the store and where its clips come from")
     executor: LocalExecutorSpec | DaskExecutorSpec | None = Field(
         default=None, description="where per-clip work runs; default: a local process pool, one worker per core")
+    retarget: RetargetSection | None = Field(
+        default=None, description="human source motion to the robot, before Stage I, e.g. {fps: 30}")
     score: BaseModel | None = Field(default=None, description="Stage I: a scorer, e.g. {type: physics}")
     embed: BaseModel | None = Field(default=None, description="Stage II: an embedder, e.g. {type: pae}")
     select: dict[str, BaseModel] | None = Field(
@@ -214,12 +258,14 @@ def _tagged(what: str, plural: str, models: dict[str, type[BaseModel]], label: s
 
 
 def _config_model(component: Component) -> type[BaseModel]:
-    """The component's ``Config`` with a ``type: Literal[name]`` field added."""
+    """The component's ``Config`` with a ``type: Literal[name]`` field added (and for a tracker, the ``track``
+    stage's own keys, ``TrackSection``)."""
     base = getattr(component.obj, "Config", None) or _Strict
     if not (isinstance(base, type) and issubclass(base, BaseModel)):
         raise PluginError(f"{KIND_SINGULAR[component.kind]} {component.name!r} of plugin {component.plugin!r}: "
                           f"`Config` must be a pydantic BaseModel, got {base!r}")
-    return create_model(f"{KIND_SINGULAR[component.kind]}.{component.name}", __base__=base,
+    bases = (TrackSection, base) if component.kind == "trackers" else base
+    return create_model(f"{KIND_SINGULAR[component.kind]}.{component.name}", __base__=bases,
                         type=(Literal[component.name], ...))
 
 

@@ -14,7 +14,17 @@ from pydantic_core import PydanticUndefined
 from limmt.executor import DaskExecutorSpec, LocalExecutorSpec
 from limmt.plugins import get_registry
 from limmt.plugins.registry import KIND_SINGULAR, Registry
-from limmt.spec import STAGE_KINDS, CorpusSection, Export, FilesSource, ReportSection, Spec, SyntheticSource
+from limmt.spec import (
+    STAGE_KINDS,
+    CorpusSection,
+    Export,
+    FilesSource,
+    ReportSection,
+    RetargetSection,
+    Spec,
+    SyntheticSource,
+    TrackSection,
+)
 
 _PLUGIN_KINDS = {"score": "scorers", "embed": "embedders", "select": "samplers", "track": "trackers"}
 
@@ -59,6 +69,7 @@ def spec_reference(registry: Registry | None = None) -> str:
         ("corpus", CorpusSection), ("corpus.source: {type: files}", FilesSource),
         ("corpus.source: {type: synthetic}", SyntheticSource),
         ("executor: {type: local}", LocalExecutorSpec), ("executor: {type: dask}", DaskExecutorSpec),
+        ("retarget", RetargetSection),
     ]
     for heading, model in sections:
         lines += ["", f"### `{heading}`", "", _doc(model), "", *_table(model, skip=("type",))]
@@ -67,6 +78,8 @@ def spec_reference(registry: Registry | None = None) -> str:
         components = registry.components(kind)
         where = "each selection under `select:`" if key == "select" else f"`{key}:`"
         lines += ["", f"### {where}: {KIND_SINGULAR[kind]} plugins", ""]
+        if key == "track":
+            lines += [_doc(TrackSection), "", *_table(TrackSection), "", "The tracker's own settings:", ""]
         if not components:
             lines.append(f"No {kind} are registered yet.")
         for component in components:

@@ -151,3 +151,11 @@ def test_the_official_split_of_a_folder_tree(tmp_path):
     assert [amass_split(n) for n in ("sfu", "MoSh", "MPI_mosh", "HDM05", "ssm_synced", "BMLrub")] == \
         ["valid", "valid", "valid", "valid", "test", "train"]
     assert not is_amass_npz(tmp_path / "CMU" / "01" / "shape.npz")
+
+
+def test_a_file_in_an_amass_tree_carries_its_official_split(tmp_path):
+    from limmt.retarget.amass import split_of_path
+
+    assert split_of_path(tmp_path / "AMASS" / "HumanEva" / "S1" / "walk_poses.npz") == "valid"
+    assert split_of_path(tmp_path / "AMASS" / "Transitions_mocap" / "a" / "b_poses.npz") == "test"
+    assert split_of_path(tmp_path / "AMASS" / "CMU" / "01" / "01_01_poses.npz") == ""

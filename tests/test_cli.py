@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -337,3 +338,48 @@ def test_apply_reports_spec_problems_and_interruptions(tmp_path, monkeypatch):
     stopped = run("apply", "tiny.yaml")
     assert stopped.exit_code == 130
     assert "Interrupted during score" in stopped.stderr and "run the same command again" in stopped.stderr.lower()
+
+
+def test_human_import_reports_each_bad_file_and_converts_the_rest(tmp_path):
+    from limmt.testing import make_human_motion, write_bvh
+
+    folder = tmp_path / "mocap"
+    folder.mkdir()
+    write_bvh(folder / "good_subject1.bvh", make_human_motion(frames=40, fps=30.0, seed=1))
+    (folder / "corrupt.npz").write_bytes(b"PK\x03\x04 not really a zip archive")
+    nan = np.zeros((30, 69), dtype=np.float32)
+    nan[5, 10] = np.nan
+    np.save(folder / "nan_pose.npy", nan)
+    np.save(folder / "no_frames.npy", np.zeros((0, 69), dtype=np.float32))
+    result = run("corpus", "import", folder, "--out", tmp_path / "human.zarr", "--json")
+    assert result.exit_code == 1
+    report = json.loads(result.stdout)
+    failed = {Path(row["path"]).name: row["reason"] for row in report["failures"]}
+    assert set(failed) == {"corrupt.npz", "nan_pose.npy", "no_frames.npy"}, failed
+    assert report["clips_added"] == 1
+    assert Corpus.open(tmp_path / "human.zarr").kind == "human"
+
+
+def test_body_model_gives_each_subject_its_own_shape(tmp_path):
+    from limmt.quaternion import conjugate, rotate
+    from limmt.retarget.fk import rest_positions
+    from limmt.retarget.skeletons import SMPL, SMPL_PARENTS, Y_UP_TO_Z_UP
+    from limmt.testing import write_body_model
+
+    rest = rotate(conjugate(Y_UP_TO_Z_UP), rest_positions(SMPL))[:22]  # native y-up
+    parents = np.concatenate([SMPL_PARENTS[:22], np.full(15, 20), np.full(15, 21)])
+    joints = np.concatenate([rest, np.zeros((30, 3))])
+    shapedirs = np.zeros((52, 3, 16))
+    shapedirs[[7, 8, 10, 11], 1, 0] = -0.1  # betas[0] lowers ankles and feet by 10 cm per unit (native y)
+    (tmp_path / "models" / "smplh" / "male").mkdir(parents=True)
+    write_body_model(tmp_path / "models" / "smplh" / "male" / "model.npz", joints, parents, shapedirs)
+    motion = {"poses": np.zeros((12, 156)), "trans": np.zeros((12, 3)), "betas": np.eye(16)[0],
+              "gender": np.array("male"), "mocap_framerate": np.array(120.0)}
+    np.savez(tmp_path / "subject_poses.npz", **motion)
+    legs = {}  # pelvis-to-ankle distance, whatever way the zero pose faces
+    for label, extra in (("mean", []), ("model", ["--body-model", tmp_path / "models"])):
+        result = run("corpus", "import", tmp_path / "subject_poses.npz", "--out", tmp_path / f"{label}.zarr", *extra)
+        assert result.exit_code == 0, result.output
+        clip = Corpus.open(tmp_path / f"{label}.zarr").read_human(0)
+        legs[label] = np.linalg.norm(clip.positions[0, SMPL.index("left_ankle")] - clip.positions[0, 0])
+    assert legs["model"] > legs["mean"] + 0.09

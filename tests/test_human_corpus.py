@@ -157,7 +157,7 @@ def test_robot_operations_refuse_a_human_store(tmp_path, operation):
         operation(corpus)
 
 
-@pytest.mark.parametrize("command", [("score",), ("embed",), ("corpus", "show", "0", "--out", "x.png"),
+@pytest.mark.parametrize("command", [("score",), ("embed",), ("corpus", "show", "0", "--out", "x.mp4"),
                                      ("corpus", "export", "--format", "unitree_csv", "--out", "out")])
 def test_robot_commands_refuse_a_human_store(tmp_path, command):
     make_human_corpus(tmp_path / "h.zarr", [make_human(seed=0)])
@@ -247,7 +247,7 @@ class ToyHuman:
     def sniff(self, path: Path) -> bool:
         return True
 
-    def read_human(self, path: Path) -> list[HumanMotion]:
+    def read_human(self, path: Path, body_models: object = None) -> list[HumanMotion]:
         try:
             seeds = [int(line) for line in path.read_text().split()]
         except ValueError:

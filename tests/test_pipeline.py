@@ -223,3 +223,65 @@ def test_lock_is_json_rewritten_whole(workdir: Path) -> None:
     text = (run.run_dir / LOCK_NAME).read_text()
     assert json.loads(text)["stages"]["ingest"]["outputs"]["clips"] == 5
     assert not list(run.run_dir.glob("*.tmp"))
+
+
+def test_human_files_are_retargeted_before_stage_one(workdir: Path) -> None:
+    from limmt.testing import make_human_motion, write_bvh
+
+    motions = workdir / "motions"
+    motions.mkdir()
+    for seed in range(2):
+        write_bvh(motions / f"take{seed}_subject1.bvh", make_human_motion(frames=60, fps=30.0, seed=seed))
+    text = """\
+        corpus:
+          source: {type: files, paths: [motions/], source: lafan1}
+        executor: {type: local, workers: 1}
+        retarget: {fps: 30}
+        score: {type: physics}
+        """
+    spec = write_spec(workdir, text)
+    assert actions(apply(spec)) == {"ingest": "ran", "retarget": "ran", "score": "ran"}
+    assert Corpus.open("runs/spec/human.zarr").kind == "human"
+    robot = Corpus.open("runs/spec/corpus.zarr")
+    assert robot.kind == "robot" and robot.n_clips == 2
+    assert np.isfinite(robot.read_column("retarget/key_error_mean")).all()
+    write_spec(workdir, text.replace("fps: 30", "fps: 25"))
+    assert actions(apply(spec)) == {"ingest": "cached", "retarget": "ran", "score": "ran"}
+    assert set(Corpus.open("runs/spec/corpus.zarr").clip_column("fps").tolist()) == {25.0}
+
+
+TRACKED = """\
+    corpus:
+      source: {type: synthetic, clips: 30, seed: 2}
+    executor: {type: local, workers: 1}
+    score: {type: physics}
+    embed: {type: stats}
+    select:
+      gqs: {type: wfps, embedding: stats, count: 3}
+      test: {type: random, embedding: stats, count: 2}
+    track: {type: pd-replay, root_assist: true, selections: [gqs], test: test}
+    """
+
+
+def test_the_track_stage_trains_on_a_selection_and_tests_on_another(workdir: Path) -> None:
+    spec = write_spec(workdir, TRACKED)
+    got = actions(apply(spec))
+    assert got["track.gqs"] == "ran" and "track.test" not in got
+    results = json.loads(Path("runs/spec/track/gqs/metrics.json").read_text())
+    assert (results["selection"], results["test"], results["tracker"]) == ("gqs", "test", "pd-replay")
+    assert results["learns"] is False and results["test_clips"] == 2
+    record = read_lock(Path("runs/spec"))["stages"]["track.gqs"]
+    assert record["outputs"]["success_rate"] == results["summary"]["success_rate"]["mean"]
+    write_spec(workdir, TRACKED.replace("count: 2", "count: 3"))
+    assert [n for n, a in actions(apply(spec)).items() if a == "ran"] == ["select.test", "track.gqs"]
+
+
+def test_a_tracked_ratio_sweep_writes_the_sweep_page(workdir: Path) -> None:
+    text = TRACKED.replace("count: 3}", "ratio: 0.1}").rstrip(" ") + (
+        "    sweep:\n      select.gqs.ratio: [0.1, 0.2]\n    report: {}\n")
+    apply(write_spec(workdir, text))
+    summary = json.loads(Path("runs/spec/sweep.json").read_text())
+    assert [row["select.gqs.ratio"] for row in summary["rows"]] == [0.1, 0.2]
+    assert all(row["selection"] == "gqs" for row in summary["rows"])
+    assert "<img" in Path("runs/spec/sweep.html").read_text()
+    assert json.loads(Path("runs/spec/ratio=0.1/report.json").read_text())["tracking"]["table"]["rows"]

@@ -11,14 +11,18 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from PIL import Image, ImageSequence
+from PIL import Image, ImageColor, ImageSequence
 
 from limmt import render
 from limmt.cli import cli
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
+from limmt.formats.corpus import Corpus
+from limmt.retarget.fk import rest_positions
+from limmt.retarget.human import HumanMotion
+from limmt.retarget.skeletons import LAFAN1
 from limmt.robot_model import load_mujoco
-from limmt.testing import make_clip, make_corpus
+from limmt.testing import make_clip, make_corpus, make_human_motion
 
 
 def run(*args: object) -> object:
@@ -122,3 +126,132 @@ def test_an_unknown_suffix_or_clip_is_a_one_line_error(store, tmp_path):
     assert result.exit_code == 2 and "out of range" in result.stderr
     result = run("corpus", "show", store, "run", "--out", tmp_path / "walk.png")
     assert result.exit_code == 2 and "no clip" in result.stderr
+
+
+# ---------------------------------------------------------------------------------------------- human motion
+
+
+def colour_mask(image: np.ndarray, colour: str) -> np.ndarray:
+    """Pixels within a small distance of ``colour`` (anti-aliased edges blend into the floor, so not exact)."""
+    rgb = np.array(ImageColor.getrgb(colour), dtype=np.int16)
+    return np.abs(image.astype(np.int16) - rgb).sum(axis=2) < 60
+
+
+def t_pose(frames: int = 2) -> HumanMotion:
+    """LaFAN1's rest pose, standing with its lowest joint on the floor, facing +x, arms out sideways."""
+    rest = rest_positions(LAFAN1)
+    rest[:, 2] -= rest[:, 2].min()
+    positions = np.repeat(rest[None], frames, axis=0)
+    rotations = np.tile([1.0, 0.0, 0.0, 0.0], (frames, len(LAFAN1.joints), 1))
+    return HumanMotion(skeleton=LAFAN1, positions=positions, rotations=rotations, fps=30.0, name="tpose")
+
+
+def test_joint_sides_are_told_by_name():
+    assert [render.joint_side(n) for n in ("LeftUpLeg", "left_hip", "L_Hip", "RightHand", "r_wrist", "Hips",
+                                           "spine1", "head")] == ["left"] * 3 + ["right"] * 2 + ["centre"] * 3
+
+
+def test_the_human_camera_uses_the_robot_scene_field_of_view():
+    assert render._FOVY == load_mujoco("g1", scene=True).vis.global_.fovy
+
+
+def test_a_t_pose_stick_figure_stands_in_the_middle_left_arm_on_the_right(tmp_path):
+    out = tmp_path / "tpose.png"
+    render.human_sheet(t_pose(), out, frames=1, width=200, height=200)
+    image = np.asarray(Image.open(out).convert("RGB"))
+    assert image.shape == (200, 200, 3)
+    left, right = (colour_mask(image, render._SIDE_COLOURS[side]) for side in ("left", "right"))
+    centre = colour_mask(image, render._SIDE_COLOURS["centre"])
+    centre[:30] = False  # the time label's dark box
+    assert left.sum() > 100 and right.sum() > 100 and centre.sum() > 30
+    rows, columns = np.nonzero(left | right | centre)
+    # The camera looks at the root from the front-right (as at the robot): the figure stands around the middle, its
+    # left side (+y) on the picture's right, its head (centre) on top, and its feet low in the picture.
+    assert abs(columns.mean() - 100) < 20
+    left_columns, right_columns = np.nonzero(left)[1], np.nonzero(right)[1]
+    assert left_columns.max() > right_columns.max() + 20 and right_columns.min() < left_columns.min() - 20
+    assert np.nonzero(centre)[0].min() < min(np.nonzero(left)[0].min(), np.nonzero(right)[0].min())
+    assert rows.max() > 120
+    # The floor and its grid fill the lower half; the sky the top corners.
+    assert (image[-1] != image[0, -1]).any() and image[-20:].std() > 2
+
+
+def test_a_human_sheet_is_a_grid_of_evenly_spaced_frames(tmp_path):
+    out = tmp_path / "walk.png"
+    motion = make_human_motion(frames=30)
+    render.human_sheet(motion, out, frames=6, columns=3, width=64, height=48)
+    image = np.asarray(Image.open(out).convert("RGB"), dtype=np.int16)
+    assert image.shape == (2 * 48, 3 * 64, 3)
+    cells = [image[r * 48:(r + 1) * 48, c * 64:(c + 1) * 64] for r in range(2) for c in range(3)]
+    assert np.abs(cells[0] - cells[-1]).mean() > 1  # the figure moves and the grid slides under it
+    with pytest.raises(LimmtError, match="at least one frame"):
+        render.human_sheet(motion, out, frames=0)
+
+
+def test_side_by_side_pairs_the_robot_frames_nearest_the_same_times(tmp_path, monkeypatch):
+    shown = []
+
+    def frames(qpos: np.ndarray, *, width: int, height: int, robot: str) -> object:
+        shown.append(qpos[:, 0].copy())
+        return (np.full((height, width, 3), 128, np.uint8) for _ in qpos)
+
+    monkeypatch.setattr(render, "render_frames", frames)
+    human = make_human_motion(frames=61, fps=30.0)  # 2 s
+    qpos = np.tile(load_mujoco("g1").qpos0, (151, 1))
+    qpos[:, 0] = np.arange(151)  # frame numbers, to see which frames were shown
+    out = tmp_path / "pair.png"
+    render.side_by_side(human, Clip(name="human", fps=50.0, qpos=qpos), out, frames=5, width=64, height=48)  # 3 s
+    np.testing.assert_array_equal(shown[0], [0, 25, 50, 75, 100])  # 0, 0.5, ..., 2 s: the shorter clip's span
+    image = np.asarray(Image.open(out).convert("RGB"))
+    assert image.shape == (2 * 48, 5 * 64, 3)
+    top, bottom = image[:48, :, :], image[48:, :, :]
+    for side in ("left", "right"):
+        assert colour_mask(top, render._SIDE_COLOURS[side]).sum() > 20
+        assert colour_mask(bottom, render._SIDE_COLOURS[side]).sum() == 0
+
+
+@pytest.fixture(scope="module")
+def human_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A human store of one clip "walk" and a robot store holding a clip of the same name and file."""
+    folder = tmp_path_factory.mktemp("human")
+    corpus = Corpus.create_human(folder / "human.zarr", LAFAN1)
+    with corpus.writer() as writer:
+        writer.append(make_human_motion(frames=30, name="walk"))
+    clip = make_clip(frames=20, fps=30.0, name="walk")
+    make_corpus(folder / "robot.zarr", [clip, make_clip(frames=20, fps=30.0, name="other")])
+    make_corpus(folder / "unrelated.zarr", [make_clip(frames=20, fps=30.0, name="other")])
+    return folder / "human.zarr"
+
+
+def test_show_draws_a_human_clip_as_a_png_sheet_only(human_store, tmp_path):
+    out = tmp_path / "walk.png"
+    result = run("corpus", "show", human_store, "walk", "--out", out, "--frames", 4, "--width", 64, "--height", 48)
+    assert result.exit_code == 0, result.output
+    assert str(out) in result.stderr
+    assert Image.open(out).size == (4 * 64, 48)
+    result = run("corpus", "show", human_store, "walk", "--out", tmp_path / "walk.gif")
+    assert result.exit_code == 2 and ".png contact sheet only" in result.stderr
+
+
+def test_show_beside_draws_the_human_clip_above_its_robot_clip(gl, human_store, tmp_path):
+    out = tmp_path / "pair.png"
+    robots = human_store.parent / "robot.zarr"
+    result = run("corpus", "show", human_store, "0", "--beside", robots, "--out", out, "--frames", 3,
+                 "--width", 64, "--height", 48)
+    assert result.exit_code == 0, result.output
+    image = np.asarray(Image.open(out).convert("RGB"))
+    assert image.shape == (2 * 48, 3 * 64, 3)
+    assert colour_mask(image[:48], render._SIDE_COLOURS["left"]).any()
+    assert not colour_mask(image[48:], render._SIDE_COLOURS["left"]).any()
+
+
+def test_show_beside_names_what_is_missing(human_store, tmp_path):
+    out = tmp_path / "pair.png"
+    result = run("corpus", "show", human_store, "walk", "--beside", human_store.parent / "unrelated.zarr",
+                 "--out", out)
+    assert result.exit_code == 2 and "no robot clip named 'walk'" in result.stderr
+    result = run("corpus", "show", human_store, "walk", "--beside", human_store, "--out", out)
+    assert result.exit_code == 2 and "holds human motion" in result.stderr
+    result = run("corpus", "show", human_store.parent / "robot.zarr", "walk", "--beside", human_store, "--out", out)
+    assert result.exit_code == 2 and "holds robot clips" in result.stderr
+    assert not out.exists()

@@ -74,7 +74,7 @@ def scored(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_the_summary_holds_the_corpus_numbers(corpus, report):
     summary, out = report
     assert json.loads(out.with_suffix(".json").read_text()) == summary
-    assert summary["title"] == "Test report" and summary["skipped"].keys() <= {"run", "gallery"}
+    assert summary["title"] == "Test report" and summary["skipped"].keys() <= {"run", "gallery", "tracking"}
     if "gallery" in summary["skipped"]:  # where no OpenGL backend renders; the picks are summarised all the same
         assert "rendering" in summary["skipped"]["gallery"]
     assert summary["overview"]["clips"] == 40 and summary["overview"]["frames"] == corpus.n_frames
@@ -147,7 +147,8 @@ def test_the_page_is_one_self_contained_file(report):
 
 def test_missing_inputs_leave_a_note_naming_the_command(scored, tmp_path):
     summary = build_report(Corpus.open(scored), tmp_path / "r.html")
-    assert summary["skipped"].keys() == {"selections", "embedding", "distance", "ars", "composition", "gallery", "run"}
+    assert summary["skipped"].keys() == {"selections", "embedding", "distance", "ars", "composition", "gallery",
+                                         "tracking", "run"}
     assert f"run `limmt embed {scored}`" in summary["skipped"]["embedding"]
     assert f"run `limmt select {scored}`" in summary["skipped"]["selections"]
     assert summary["physics"]["counts"]["clips"] == 12 and "selections" not in summary

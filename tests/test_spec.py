@@ -142,7 +142,7 @@ def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) ->
     top = problems("corpus: {store: s}\nscroe: {type: fake}\n", registry, tmp_path)
     assert top[0][:2] == (2, 1)
     assert top[0][2].startswith(
-        "unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, score")
+        "unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, retarget, score")
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
@@ -163,8 +163,15 @@ def test_missing_type_lists_the_choices(registry: Registry, tmp_path: Path) -> N
     ]
 
 
-def test_stage_of_a_kind_with_no_components(registry: Registry, tmp_path: Path) -> None:
-    found = problems("corpus: {store: s}\ntrack: {type: mjlab}\n", registry, tmp_path)
+def without_trackers() -> Registry:
+    pm = build_plugin_manager(load_entrypoints=False)
+    for module in ("limmt.plugins.builtin.trackers", "limmt.plugins.builtin.command_tracker"):
+        pm.unregister(name=module)
+    return pm.registry
+
+
+def test_stage_of_a_kind_with_no_components(tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\ntrack: {type: mjlab}\n", without_trackers(), tmp_path)
     assert found == [(2, 1, "no trackers are registered; install a plugin that provides one")]
 
 
@@ -230,7 +237,8 @@ def test_json_schema_follows_the_registry(registry: Registry) -> None:
     assert fake["additionalProperties"] is False
     assert {d["properties"]["type"]["const"] for d in configs.values()} >= {"fake", "plain", "toy-sampler", "files",
                                                                          "local"}
-    assert schema["properties"]["track"]["anyOf"][0] == {"not": {}}  # no tracker is registered yet
+    assert {d["properties"]["type"]["const"] for d in configs.values()} >= {"pd-replay", "command"}
+    assert spec_json_schema(without_trackers())["properties"]["track"]["anyOf"][0] == {"not": {}}
     assert schema["required"] == ["corpus"]
 
 

@@ -56,6 +56,7 @@ def import_files(
     format_name: str | None = None,
     source: str | None = None,
     split: str = "train",
+    body_model: str | Path | None = None,
     strict: bool = False,
     provenance: dict[str, Any] | None = None,
     on_file: Callable[[Path, int, int], None] | None = None,
@@ -66,6 +67,8 @@ def import_files(
     Args:
         robot: the robot of robot clips (unused for human files).
         source: the dataset label of the clips; defaults to each file's format name.
+        body_model: a folder of licensed SMPL / SMPL+H / SMPL-X model files: human files then get each subject's
+            exact rest joints from its betas, instead of the built-in mean shape.
         strict: stop at the first bad file and leave the store exactly as it was before this import.
         on_file: called after each file with (path, files done, files total), for progress display.
 
@@ -73,6 +76,9 @@ def import_files(
         LimmtError: for files of both kinds, or of another kind than the store's (before anything is read); in strict
             mode, for the first bad file (nothing of this import is kept).
     """
+    from limmt.retarget.body_model import BodyModels
+
+    body_models = BodyModels(body_model) if body_model is not None else None
     found = discover(paths, registry, format_name)
     report = ImportReport(store=str(store), files=len(found.files), ignored=len(found.ignored),
                           failures=[(str(p), r) for p, r in found.problems])
@@ -90,7 +96,7 @@ def import_files(
         start_frames = writer.corpus.n_frames if writer is not None else 0
         for done, (path, fmt) in enumerate(found.files, start=1):
             try:
-                motions = fmt.read_human(path) if kind == "human" else fmt.read(path, robot)
+                motions = fmt.read_human(path, body_models) if kind == "human" else fmt.read(path, robot)
             except MotionFileError as error:
                 if strict:
                     if writer is not None:
@@ -103,7 +109,9 @@ def import_files(
                         writer = stack.enter_context(
                             Corpus.create_human(store, motion.skeleton, provenance=provenance).writer(
                                 provenance=provenance))
-                    writer.append(replace(motion, source=source or fmt.name), split=split)
+                    # Human sources may assign their own split (AMASS's by sub-dataset); it wins over the import's.
+                    own = motion.split if kind == "human" else ""
+                    writer.append(replace(motion, source=source or fmt.name), split=own or split)
             if on_file is not None:
                 on_file(path, done, len(found.files))
     if writer is not None:

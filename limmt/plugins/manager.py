@@ -27,7 +27,8 @@ ENTRY_POINT_GROUP = "limmt"
 
 DEFAULT_PLUGINS = ("limmt.plugins.builtin.formats", "limmt.plugins.builtin.penalties",
                    "limmt.plugins.builtin.physics", "limmt.plugins.builtin.embedders",
-                   "limmt.plugins.builtin.samplers")
+                   "limmt.plugins.builtin.samplers", "limmt.plugins.builtin.command_tracker",
+                   "limmt.plugins.builtin.trackers")
 """Modules of the built-in plugins, registered exactly as third-party plugins are."""
 
 

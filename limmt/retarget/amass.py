@@ -62,6 +62,12 @@ def amass_split(dataset: str) -> str:
     return _SPLIT_OF.get(dataset.lower(), "train")
 
 
+def split_of_path(path: Path) -> str:
+    """The official split of a file inside an AMASS tree, from the first folder on its path that names a valid or
+    test sub-dataset; "" when none does (the importer's ``--split``, train by default, then applies)."""
+    return next((_SPLIT_OF[part.lower()] for part in Path(path).parts[:-1] if part.lower() in _SPLIT_OF), "")
+
+
 def is_amass_npz(path: Path) -> bool:
     """Whether ``path`` is an npz archive with AMASS's motion arrays: ``trans`` and ``poses`` or ``pose_body``
     (AMASS's per-subject ``shape.npz`` files hold betas only and are not)."""
@@ -133,7 +139,8 @@ def read_amass(path: Path, body_models: BodyModels | None = None) -> list[HumanM
         skeleton, height = SMPL, standing_height(SMPL, SMPL_HEAD, SMPL_ANKLES)
     positions, rotations = smpl_pose_kinematics(skeleton, root_orient, body_pose, trans, AMASS_WORLD, hand_pose)
     return [HumanMotion(skeleton=skeleton, positions=positions, rotations=rotations, fps=fps, name=path.stem,
-                        source=SOURCE, file=str(path), height=height, betas=betas, gender=gender)]
+                        source=SOURCE, file=str(path), height=height, betas=betas, gender=gender,
+                        split=split_of_path(path))]
 
 
 _KEYS = {"poses", "root_orient", "pose_body", "trans", "betas", "gender", "mocap_framerate", "mocap_frame_rate",

@@ -17,8 +17,9 @@ class Skeleton:
             ``smpl`` or ``lafan1``.
         joints: joint names; a parent comes before its children.
         parents: (J,) index of each joint's parent, -1 for the root.
-        offsets: (J, 3) rest offset of each joint from its parent, metres, in the parent's rest frame (z up); the
-            root's is its rest position.
+        offsets: (J, 3) rest offset of each joint from its parent, metres, in the world frame (z up); the root's is
+            its rest position. The rest pose (every local rotation the identity) stands upright facing +x, as the
+            robot's zero pose does: the retargeter measures orientations from it.
     """
 
     name: str
@@ -45,6 +46,7 @@ class HumanMotion:
         height: the subject's standing height, metres (for scaling to the robot); None when unknown.
         betas: (B,) shape coefficients of SMPL-family subjects, else empty.
         gender: ``male``, ``female``, ``neutral`` or ``""``.
+        split: the split the source assigns (AMASS's official one by sub-dataset), or ``""`` when it assigns none.
     """
 
     skeleton: Skeleton
@@ -57,6 +59,7 @@ class HumanMotion:
     height: float | None = None
     betas: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gender: str = ""
+    split: str = ""
 
     @property
     def length(self) -> int:

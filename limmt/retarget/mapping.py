@@ -11,8 +11,9 @@ ratio throughout (``scale: leg``) puts the ankle target at the scaled human ankl
 Orientation targets are built from joint positions, not from the skeleton's joint frames: a frame's first axis
 points from one joint to another (e.g. pelvis ``z`` from the pelvis up the spine), its second is the component of
 another such vector orthogonal to it (``y`` from the right hip to the left), and the third completes a right-handed
-frame. The same construction on the skeleton's rest pose gives the rest frame, so a target is the human's rotation
-away from rest applied to the robot's body at its zero pose; no table holds per-dataset quaternion offsets.
+frame. The same construction on the skeleton's rest pose (upright, facing +x, like the robot's zero pose) gives the
+rest frame, so a target is the human's rotation away from rest applied to the robot's body at its zero pose; no
+table holds per-dataset quaternion offsets.
 """
 
 from __future__ import annotations

@@ -116,17 +116,14 @@ def compute_targets(positions: np.ndarray, motion: HumanMotion, table: MappingTa
             scale = rest.length(target.start, target.body) / human if human > 1e-6 else 0.0
         bone = positions[:, joints[target.joint]] - positions[:, joints[start_joint]]
         targets[target.body] = targets[target.start] + scale * bone
+    # The skeleton's rest pose stands upright facing +x, as the robot's zero pose does, so a body's target is the
+    # human frame's turn away from its rest, applied to the robot body's own zero-pose orientation.
     rest_human = rest_positions(motion.skeleton)
-    root = next((o for o in table.orientations if o.body == table.root_body), None)
-    if root is None:
-        raise LimmtError(f"mapping table for {table.skeleton!r} has no orientation target for the root "
-                         f"{table.root_body!r}; it defines the skeleton's forward and up")
-    canonical = human_frames(rest_human, joints, root)  # the rest pose's forward/left/up axes, in its own axes
     rotations = {}
     for target in table.orientations:
         now = human_frames(positions, joints, target)
         at_rest = human_frames(rest_human, joints, target)
-        rotations[target.body] = now @ (at_rest.T @ canonical @ rest.rotations[target.body])
+        rotations[target.body] = now @ (at_rest.T @ rest.rotations[target.body])
     return Targets(targets, rotations, leg_ratio)
 
 

@@ -1,0 +1,104 @@
+"""Retargeting speed: robot frames/s per core of `limmt.retarget.retargeter.retarget`, against the bare placo solve
+loop it wraps (same tasks, targets already computed), its parts, the 1 → 2 worker speed-up of `limmt retarget`, and
+the extrapolated time for AMASS (about 40 hours of motion, i.e. 4.32 M robot frames at 30 fps).
+
+Input: 16 synthetic LaFAN1-skeleton clips of 10 s at 120 fps (`limmt.testing.make_human_motion`), retargeted to 30
+fps (96 such clips for the worker comparison); and, when ../shared/data is present, the AMASS sample. GMR, the
+usual retargeter, publishes 35-70 frames/s.
+
+    python benchmarks/retarget.py
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from limmt.executor import InlineExecutor, LocalExecutor
+from limmt.formats.corpus import Corpus
+from limmt.retarget.mapping import load_mapping
+from limmt.retarget.retargeter import RetargetConfig, WholeBodyIK, compute_targets, resample_positions, retarget
+from limmt.retarget.skeletons import LAFAN1
+from limmt.retargeting import retarget_corpus
+from limmt.robot import load_robot
+from limmt.testing import make_human_motion
+
+AMASS_FRAMES = 40 * 3600 * 30
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def main() -> None:
+    robot = load_robot()
+    table = load_mapping("g1", "lafan1")
+    motions = [make_human_motion(frames=1200, fps=120.0, seed=seed, name=f"clip{seed}") for seed in range(16)]
+    ik = WholeBodyIK(robot, table)
+    config = RetargetConfig()
+    retarget(motions[0], table, robot, config, ik)  # warm up (imports, first model load)
+
+    started = time.perf_counter()
+    frames = sum(retarget(m, table, robot, config, ik).clip.length for m in motions)
+    whole = time.perf_counter() - started
+
+    targets = [compute_targets(resample_positions(m.positions, m.fps, config.fps), m, table, ik.rest) for m in motions]
+    started = time.perf_counter()
+    for t in targets:
+        ik.solve(t, config.fps, config)
+    solve = time.perf_counter() - started
+
+    # The bare loop: one placo solve per frame with the targets as given, nothing else.
+    started = time.perf_counter()
+    for t in targets:
+        count = next(iter(t.positions.values())).shape[0]
+        for i in range(count):
+            for body, task in ik.positions.items():
+                task.target_world = t.positions[body][i]
+            for body, task in ik.orientations.items():
+                task.R_world_frame = t.rotations[body][i]
+            for _ in range(config.iterations):
+                ik.robot.update_kinematics()
+                ik.solver.solve(True)
+    bare = time.perf_counter() - started
+
+    source = sum(m.length for m in motions)
+    print(f"{len(motions)} clips, {frames:,} robot frames at 30 fps (from {source:,} at 120 fps)")
+    print(f"bare placo loop ({config.iterations} solves/frame): {frames / bare:8,.0f} frames/s")
+    print(f"IK stage of retarget:           {frames / solve:8,.0f} frames/s  ({bare / solve:.2f} of the bare loop)")
+    print(f"retarget, whole (targets, IK, ground, quality): {frames / whole:8,.0f} frames/s per core "
+          f"({bare / whole:.2f} of the bare loop); goal >= 2,000; GMR publishes 35-70")
+
+    if (DATA / "amass" / "amass_sample.npz").exists():
+        from limmt.retarget.amass import read_amass
+
+        [sample] = read_amass(DATA / "amass" / "amass_sample.npz")
+        smpl = load_mapping("g1", sample.skeleton.name)
+        smpl_ik = WholeBodyIK(robot, smpl)
+        retarget(sample, smpl, robot, config, smpl_ik)
+        started = time.perf_counter()
+        done = [retarget(sample, smpl, robot, config, smpl_ik) for _ in range(5)]
+        seconds = time.perf_counter() - started
+        print(f"AMASS sample (SMPL): {5 * done[0].clip.length / seconds:8,.0f} frames/s per core")
+
+    with tempfile.TemporaryDirectory() as scratch:
+        store = Path(scratch) / "human.zarr"
+        corpus = Corpus.create_human(store, LAFAN1)
+        with corpus.writer() as writer:  # enough work that the pool's start-up (imports, IK set-up) is amortised
+            for seed in range(96):
+                writer.append(make_human_motion(frames=1200, fps=120.0, seed=100 + seed, name=f"take{seed}"))
+        human = Corpus.open(store)
+        timings = {}
+        for workers in (1, 2):
+            executor = InlineExecutor() if workers == 1 else LocalExecutor(workers)
+            with executor:
+                started = time.perf_counter()
+                run = retarget_corpus(human, Path(scratch) / f"g1-{workers}.zarr", robot, executor)
+                timings[workers] = time.perf_counter() - started
+            print(f"limmt retarget, {workers} worker(s): {run.frames / timings[workers]:8,.0f} frames/s "
+                  f"({timings[workers]:.1f} s, pool start-up included)")
+        rate = run.frames / timings[2]
+        print(f"1 -> 2 workers: {timings[1] / timings[2]:.2f}x; AMASS (4.32 M frames) on this 2-core machine: "
+              f"{AMASS_FRAMES / rate / 60:.1f} min ({AMASS_FRAMES / (frames / whole) / 60:.1f} core-minutes)")
+
+
+if __name__ == "__main__":
+    main()
