@@ -285,3 +285,27 @@ def test_a_tracked_ratio_sweep_writes_the_sweep_page(workdir: Path) -> None:
     assert all(row["selection"] == "gqs" for row in summary["rows"])
     assert "<img" in Path("runs/spec/sweep.html").read_text()
     assert json.loads(Path("runs/spec/ratio=0.1/report.json").read_text())["tracking"]["table"]["rows"]
+
+
+def test_a_command_tracker_runs_from_a_spec_and_its_metrics_reach_the_report(workdir: Path) -> None:
+    import sys
+
+    from tests.test_command_tracker import FAKE
+
+    script = workdir / "trainer.py"
+    script.write_text(FAKE)
+    text = TRACKED.replace(
+        "track: {type: pd-replay, root_assist: true, selections: [gqs], test: test}",
+        f"track:\n      type: command\n      selections: [gqs]\n      test: test\n"
+        f"      train: [{sys.executable}, {script}, train, '{{motion_dir}}', '{{motion_yaml}}', '{{workdir}}', "
+        f"'{{seed}}']\n"
+        f"      evaluate: [{sys.executable}, {script}, evaluate, '{{train_dir}}', '{{test_dir}}', '{{test_yaml}}', "
+        f"'{{metrics}}']\n").rstrip(" ") + "    report: {}\n"
+    [run] = apply(write_spec(workdir, text))
+    assert run.ran[-2:] == ["track.gqs", "report"]
+    summary = json.loads(Path("runs/spec/report.json").read_text())
+    [row] = summary["tracking"]["table"]["rows"]
+    # The stand-in evaluator fails the second of the two test clips, so half succeed.
+    assert row["name"] == "gqs" and row["success_rate"]["mean"] == 0.5
+    assert summary["tracking"]["runs"]["gqs"]["learns"] is True
+    assert "Tracking" in Path("runs/spec/report.html").read_text()
