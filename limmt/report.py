@@ -744,6 +744,12 @@ class _Report:
         if probe:
             body += _note(f"{', '.join(sorted(set(probe)))} does not learn: its figures are a feasibility probe "
                           f"(how far physics follows each clip), not a tracking policy's.")
+        assisted = {name for name, result in results.items() for seed in result["seeds"] for clip in seed["clips"]
+                    if clip.get("info", {}).get("root_assist")}
+        if assisted:
+            body += _note(f"Root assistance was on for {', '.join(sorted(assisted))}: a virtual force and torque held "
+                          f"the pelvis towards the reference (their mean and max per clip are in report.json), so "
+                          f"these rollouts did not balance on their own.")
         for name, result in results.items():
             first = result["seeds"][0]["clips"]
             body += f"<h3>{html.escape(name)}: per test clip (seed {result['seeds'][0]['seed']})</h3>"
