@@ -38,6 +38,7 @@ import numpy as np
 from limmt.errors import LimmtError, UnknownChoiceError
 from limmt.formats.corpus import Corpus
 from limmt.formats.producer import Producer
+from limmt.jsonable import jsonable
 from limmt.plugins.builtin.physics import COLUMN_PREFIX, registered_terms
 
 ROLES: dict[str, str] = {
@@ -143,7 +144,7 @@ class Calibration:
 
     def to_dict(self) -> dict[str, Any]:
         """Everything as JSON-ready values (NaN as None), for ``--json``."""
-        return _json_ready(dataclasses.asdict(self))
+        return jsonable(dataclasses.asdict(self))
 
 
 def calibrate(corpus: Corpus, *, percentile: float = 95.0, roles: Mapping[str, str] | None = None,
@@ -338,11 +339,3 @@ def _exact(weight: float) -> str:
 def _percent(value: float) -> str:
     """A slice edge in percent: two digits when whole (``00``, ``10``, ``100``), else up to 4 significant."""
     return f"{value:02.0f}" if value == round(value) else f"{value:.4g}"
-
-
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {key: _json_ready(item) for key, item in value.items()}
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

@@ -59,6 +59,19 @@ def print_json(data: Any) -> None:
     click.echo(json.dumps(data, indent=2, default=str))
 
 
+def _settings(values: tuple[str, ...]) -> dict[str, Any]:
+    """``--set KEY=VALUE`` options as a mapping, each value read as YAML (``--set alpha=0.9``, ``--set layout=x``)."""
+    import yaml
+
+    settings = {}
+    for option in values:
+        key, _, value = option.partition("=")
+        if not value:
+            raise click.BadParameter(f"expected KEY=VALUE, got {option!r}", param_hint="--set")
+        settings[key] = yaml.safe_load(value)
+    return settings
+
+
 @click.group(cls=LimmtGroup)
 @click.version_option(limmt.__version__, prog_name="limmt")
 @click.option("--debug", is_flag=True, help="Show tracebacks instead of one-line errors.")
@@ -323,16 +336,10 @@ def corpus_export(store: Path, format_name: str, selection: str | None, fps: flo
                   settings: tuple[str, ...], json_: bool) -> None:
     """Export clips of a store as the files a tracker reads: one file per clip, export.json (format, quaternion
     order, joint and body names, one entry per clip), and motions.yaml (TWIST2's library index) for gmr_pkl."""
-    import yaml
 
     from limmt.export import export_clips
 
-    options: dict[str, Any] = {} if fps is None else {"fps": fps}
-    for setting in settings:
-        key, _, value = setting.partition("=")
-        if not value:
-            raise click.BadParameter(f"expected KEY=VALUE, got {setting!r}", param_hint="--set")
-        options[key] = yaml.safe_load(value)
+    options: dict[str, Any] = {**({} if fps is None else {"fps": fps}), **_settings(settings)}
     with Progress(TextColumn("[bold]Exporting"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=err, transient=True) as progress:
         task = progress.add_task("", total=None)
@@ -541,7 +548,6 @@ def select(store: Path, sampler_name: str, ratio: str | None, count: int | None,
 
     Prints how many clips were chosen, by source and by behaviour label when the store has one, and their
     complexity and S_phy next to those of all candidates."""
-    import yaml
 
     from limmt.formats.corpus import Corpus
     from limmt.sampler import make_sampler, select_clips
@@ -554,11 +560,7 @@ def select(store: Path, sampler_name: str, ratio: str | None, count: int | None,
         settings = {"type": sampler_name, "embedding": embedding, "physics_filter": not no_filter}
         settings.update({"ratio": _ratio(ratio)} if ratio is not None else {})
         settings.update({"count": count} if count is not None else {})
-        for option in options:
-            key, _, value = option.partition("=")
-            if not value:
-                raise click.BadParameter(f"expected KEY=VALUE, got {option!r}", param_hint="--set")
-            settings[key] = yaml.safe_load(value)
+        settings.update(_settings(options))
         try:
             plans = {selection or sampler_name: make_sampler(settings)}
         except ValueError as error:  # the settings' own validation: one line, as for a spec
@@ -738,7 +740,6 @@ def track(store: Path, tracker_name: str, selection: str | None, test: str | Non
     """Train a tracker on clips of STORE and evaluate it on test clips: per clip the frames tracked and whether it
     failed, and over the clips SR, MPJPE (rad) and MPKPE (mm). A tracker that does not learn is a feasibility probe,
     and its figures are labelled so."""
-    import yaml
     from pydantic import ValidationError
 
     from limmt.export import chosen_clips
@@ -749,12 +750,7 @@ def track(store: Path, tracker_name: str, selection: str | None, test: str | Non
 
     termination = termination_rule(rule)  # an unknown rule fails before anything trains
     component = get_registry().get("trackers", tracker_name)
-    config: dict[str, Any] = {"type": tracker_name}
-    for setting in settings:
-        key, _, value = setting.partition("=")
-        if not value:
-            raise click.BadParameter(f"expected KEY=VALUE, got {setting!r}", param_hint="--set")
-        config[key] = yaml.safe_load(value)
+    config: dict[str, Any] = {"type": tracker_name, **_settings(settings)}
     if seed is not None and "seed" not in component.obj.Config.model_fields:
         raise LimmtError(f"tracker {tracker_name!r} has no seed setting")
     corpus = Corpus.open(store)

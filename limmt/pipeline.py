@@ -110,14 +110,6 @@ class _Run:
 # ------------------------------------------------------------------------------------------------ hashing
 
 
-def _hash(value: Any) -> str:
-    return config_hash(value if isinstance(value, dict) else {"value": value})
-
-
-def file_sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def corpus_digest(corpus: Corpus) -> str:
     """A digest of which clips a store holds (their ids and frame count): what every later stage depends on."""
     ids = "\n".join(corpus.clip_column("clip_id").tolist())
@@ -212,7 +204,8 @@ def plan_steps(spec: Spec, store: Path, registry: Registry, *, upstream: list[St
 
 
 def _key(step: Step, keys: dict[str, str]) -> str:
-    return _hash({"stage": step.stage, "config": step.config, "inputs": {name: keys[name] for name in step.inputs}})
+    inputs = {name: keys[name] for name in step.inputs}
+    return config_hash({"stage": step.stage, "config": step.config, "inputs": inputs})
 
 
 def run_directory(spec: Spec, spec_path: Path, override: Path | None = None) -> Path:
@@ -472,8 +465,9 @@ def _export(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any
 
 
 def _track(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
+    from limmt.jsonable import jsonable
     from limmt.spec import TrackSection
-    from limmt.tracking import strict_json, track
+    from limmt.tracking import track
 
     block = run.spec.track
     corpus = Corpus.open(run.store)
@@ -485,8 +479,8 @@ def _track(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]
     ctx.tell(0, None, f"tracking {name}")
     done = track(settings, train, tested, folder, corpus.robot, seeds=block.seeds, rule=block.rule,
                  labels={"selection": name, "test": test})
-    return strict_json({"file": str(done.results.relative_to(run.run_dir)), "learns": done.learns,
-                        **{figure: stat.mean for figure, stat in done.summary.items()}})
+    return jsonable({"file": str(done.results.relative_to(run.run_dir)), "learns": done.learns,
+                     **{figure: stat.mean for figure, stat in done.summary.items()}})
 
 
 def _report(run: _Run, step: Step, ctx: _Context, forced: bool) -> dict[str, Any]:
@@ -584,7 +578,7 @@ def _execute(run: _Run, runs: list[_Run], ctx: _Context, from_step: str | None, 
             continue
         hooks.begin(run, step, action, reason)
         started = time.perf_counter()
-        record = {"stage": step.stage, "key": step.key, "config_hash": _hash(step.config),
+        record = {"stage": step.stage, "key": step.key, "config_hash": config_hash(step.config),
                   "inputs": {name: run.keys[name] for name in step.inputs}}
         if action == "cached":
             record = {**run.lock["stages"][step.name], "action": "cached"}

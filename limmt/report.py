@@ -43,6 +43,7 @@ import limmt
 from limmt.ars import AdaptiveRatio, adaptive_ratio, explained_variance
 from limmt.errors import LimmtError
 from limmt.formats.corpus import Corpus, SelectionInfo
+from limmt.jsonable import jsonable
 from limmt.pipeline import LOCK_NAME
 from limmt.plugins.builtin.physics import COLUMN_PREFIX, FAILED, registered_terms
 from limmt.sampler import COMPLEXITY, KEEP, S_PHY, VALID, Candidates, SamplerConfig, candidates_of
@@ -131,7 +132,7 @@ def build_report(corpus: Corpus, out: Path, *, title: str | None = None,
     title = title or f"limmt report: {corpus.path.name}"
     report = _Report(corpus, lock)
     sections = report.sections()
-    summary = _jsonable({"title": title, "store": str(corpus.path), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    summary = jsonable({"title": title, "store": str(corpus.path), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                          "limmt_version": limmt.__version__, **report.summary})
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(_page(title, summary, sections), encoding="utf-8")
@@ -159,7 +160,7 @@ def build_sweep_report(runs: Sequence[tuple[str, dict[str, Any], dict[str, Any]]
             rows.append(row)
             if len(keys) == 1 and isinstance(values[keys[0]], (int, float)):
                 series.setdefault(row["selection"], []).append((values[keys[0]], stats))
-    summary = _jsonable({"title": title, "swept": keys, "rows": rows})
+    summary = jsonable({"title": title, "swept": keys, "rows": rows})
     figures = ""
     if series:
         figure = Figure(figsize=(10, 3.6), layout="constrained")
@@ -880,21 +881,6 @@ def _spans_decades(values: np.ndarray, decades: float = 2.0) -> bool:
 
 def _by_number(item: tuple[str, Any]) -> float:
     return float(item[0])
-
-
-def _jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars and arrays made Python's, and NaN and infinities made None."""
-    if isinstance(value, dict):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_jsonable(item) for item in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
 
 
 # --------------------------------------------------------------------------------------------------- drawing

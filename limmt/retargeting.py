@@ -168,7 +168,9 @@ def retarget_corpus(human: Corpus, out: str | Path, robot: RobotSpec, executor: 
                 frames += qpos.shape[0]
             if on_progress is not None:
                 on_progress(clips_done, source_frames, todo.size, total_frames)
-    _write_quality(target, [*kept, *_read_journal(journal)[len(kept):]], config)
+    # The journal holds every clip appended, this run's and the interrupted one's; rows of clips not in the store
+    # (appended but never committed) are dropped by position, and a clip redone since keeps its last row.
+    _write_quality(target, _read_journal(journal), config)
     shutil.rmtree(journal.parent, ignore_errors=True)
     return RetargetRun(target.n_clips, retargeted, len(kept), failures, frames, source_frames,
                        time.perf_counter() - started, executor.workers)

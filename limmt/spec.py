@@ -111,12 +111,7 @@ class Export(_Strict):
     @field_validator("selection")
     @classmethod
     def _known_selection(cls, value: str | None, info: ValidationInfo) -> str | None:
-        # The spec's own `select` keys come in the validation context: a field cannot see its parent's siblings.
-        names = (info.context or {}).get("selections")
-        if value is not None and names is not None and value not in names:
-            hint = f"choose one of: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
-            raise _error(f"unknown selection {value!r}; {hint}")
-        return value
+        return _known_selections(value, info)
 
 
 @dataclass(frozen=True)
@@ -147,24 +142,10 @@ class TrackSection(_Strict):
     rule: Literal["phc", "beyondmimic", "twist2"] = Field(
         default="phc", description="termination rule of the success rate (limmt.metrics)")
 
-    @field_validator("selections")
+    @field_validator("selections", "test")
     @classmethod
-    def _known_selections(cls, value: list[str] | None, info: ValidationInfo) -> list[str] | None:
-        names = (info.context or {}).get("selections")
-        for name in value or []:
-            if names is not None and name not in names:
-                hint = f"choose among: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
-                raise _error(f"unknown selection {name!r}; {hint}")
-        return value
-
-    @field_validator("test")
-    @classmethod
-    def _known_test(cls, value: str | None, info: ValidationInfo) -> str | None:
-        names = (info.context or {}).get("selections")
-        if value is not None and names is not None and value not in names:
-            hint = f"choose one of: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
-            raise _error(f"unknown selection {value!r}; {hint}")
-        return value
+    def _known(cls, value: list[str] | str | None, info: ValidationInfo) -> list[str] | str | None:
+        return _known_selections(value, info)
 
 
 class ReportSection(_Strict):
@@ -216,6 +197,17 @@ class Spec(_Strict):
 def _error(message: str, kind: str = _OWN) -> PydanticCustomError:
     # Passed as context, since pydantic would read braces in the message itself as placeholders.
     return PydanticCustomError(kind, "{message}", {"message": message})
+
+
+def _known_selections(value: list[str] | str | None, info: ValidationInfo) -> list[str] | str | None:
+    """``value`` (a selection name, or several) when each is a key of the spec's ``select`` stage."""
+    # The spec's own `select` keys come in the validation context: a field cannot see its parent's siblings.
+    names = (info.context or {}).get("selections")
+    for name in [value] if isinstance(value, str) else value or []:
+        if names is not None and name not in names:
+            hint = f"choose one of: {', '.join(sorted(names))}" if names else "the spec has no 'select' stage"
+            raise _error(f"unknown selection {name!r}; {hint}")
+    return value
 
 
 def _none_registered(plural: str) -> str:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import os
 import time
 from collections.abc import Sequence
@@ -15,6 +14,7 @@ from typing import Any
 
 from limmt import metrics
 from limmt.formats.clip import Clip
+from limmt.jsonable import jsonable
 from limmt.robot import RobotSpec
 from limmt.tracker import make_tracker
 
@@ -81,24 +81,7 @@ def track(settings: dict[str, Any], train: Sequence[Clip], test: Sequence[Clip],
                       time.perf_counter() - started)
     folder.mkdir(parents=True, exist_ok=True)
     temporary = folder / (RESULTS + ".tmp")
-    temporary.write_text(json.dumps(strict_json({**(labels or {}), **result.to_json()}), indent=2, allow_nan=False,
-                                    default=_plain) + "\n")
+    temporary.write_text(json.dumps(jsonable({**(labels or {}), **result.to_json()}), indent=2, allow_nan=False)
+                         + "\n")
     os.replace(temporary, result.results)
     return result
-
-
-def strict_json(value: Any) -> Any:
-    """``value`` with every NaN or infinity replaced by None (null), so the file is valid JSON: an error over no
-    frames (no rollout succeeded) is unknown, not a number."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {key: strict_json(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict_json(item) for item in value]
-    return value
-
-
-def _plain(value: Any) -> Any:
-    """JSON for numpy scalars and arrays a tracker's ``info`` may hold."""
-    return value.tolist() if hasattr(value, "tolist") else str(value)

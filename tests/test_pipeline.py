@@ -12,7 +12,7 @@ import pytest
 from limmt import pipeline
 from limmt.errors import LimmtError, UnknownChoiceError
 from limmt.formats.corpus import Corpus
-from limmt.formats.producer import Producer
+from limmt.formats.producer import Producer, config_hash
 from limmt.pipeline import LOCK_NAME, apply, read_lock
 from limmt.testing import make_clip
 
@@ -96,7 +96,7 @@ def test_dry_run_plans_without_running_or_writing(workdir: Path) -> None:
     write_spec(workdir, SPEC.replace("count: 3", "count: 4"))
     plan = actions(apply(spec, dry_run=True))
     assert plan["select.few"] == "would run" and plan["select.main"] == plan["export.0"] == "cached"
-    assert read_lock(Path("runs/spec"))["stages"]["select.few"]["config_hash"] == pipeline._hash(
+    assert read_lock(Path("runs/spec"))["stages"]["select.few"]["config_hash"] == config_hash(
         {"type": "random", **_sampler_defaults("random"), "embedding": "stats", "count": 3})
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from limmt.quaternion import normalize_continuous, slerp
 from limmt.robot import ROOT_DIM, RobotSpec
+from limmt.timeseries import linear_samples
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,12 +158,8 @@ def resample_clip(clip: Clip, fps: float) -> Clip:
         return clip
     if frames == 1:
         return dataclasses.replace(clip, fps=fps)
-    # The slack keeps a last frame that falls exactly on a sample time despite rounding (e.g. 31 frames 30 -> 50 fps).
-    count = math.floor((frames - 1) * fps / clip.fps + 1e-9) + 1
-    position = np.arange(count) * (clip.fps / fps)  # fractional source frame of each output frame
-    before = np.minimum(position.astype(np.int64), frames - 2)
-    share = position - before
+    before, after, share = linear_samples(frames, clip.fps, fps)
     qpos = clip.qpos.astype(np.float64)
-    linear = qpos[before] * (1.0 - share[:, None]) + qpos[before + 1] * share[:, None]
-    linear[:, 3:7] = normalize_continuous(slerp(qpos[before, 3:7], qpos[before + 1, 3:7], share))
+    linear = qpos[before] * (1.0 - share[:, None]) + qpos[after] * share[:, None]
+    linear[:, 3:7] = normalize_continuous(slerp(qpos[before, 3:7], qpos[after, 3:7], share))
     return dataclasses.replace(clip, fps=fps, qpos=linear)

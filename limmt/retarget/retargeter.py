@@ -14,7 +14,6 @@ walk or a dance, so the median is its height, and a jump's flight does not move 
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -29,6 +28,7 @@ from limmt.retarget.fk import rest_positions
 from limmt.retarget.human import HumanMotion
 from limmt.retarget.mapping import MappingTable, bone_lengths, human_frames
 from limmt.robot import ROOT_DIM, RobotSpec
+from limmt.timeseries import linear_samples
 
 
 class RetargetConfig(BaseModel):
@@ -58,13 +58,9 @@ class Retargeted:
 def resample_positions(positions: np.ndarray, fps: float, rate: float) -> np.ndarray:
     """(T', J, 3) ``positions`` (T, J, 3) at ``fps`` linearly interpolated at times 0, 1/rate, ... up to the last
     frame."""
-    frames = positions.shape[0]
-    count = math.floor((frames - 1) * rate / fps + 1e-9) + 1
-    t = np.arange(count) * fps / rate
-    lo = np.minimum(np.floor(t).astype(np.int64), frames - 1)
-    hi = np.minimum(lo + 1, frames - 1)
-    w = (t - lo)[:, None, None]
-    return positions[lo] * (1 - w) + positions[hi] * w
+    before, after, share = linear_samples(positions.shape[0], fps, rate)
+    w = share[:, None, None]
+    return positions[before] * (1 - w) + positions[after] * w
 
 
 @dataclass(frozen=True)
