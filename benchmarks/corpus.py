@@ -28,7 +28,7 @@ import numpy as np
 
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
-from limmt.robot import ROOT_DIM, RobotSpec, load_robot
+from limmt.robot.spec import ROOT_DIM, RobotSpec, load_robot
 
 perf = time.perf_counter
 MB = 1e6

@@ -20,12 +20,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from limmt.embedding import EMBED_BATCH
 from limmt.formats.producer import Producer
-from limmt.motion_features import motion_features, windows
-from limmt.pae import train_pae
+from limmt.formats.synthetic import write_corpus
 from limmt.plugins.builtin.embedders import PaeEmbedder, PaeSettings, StatsEmbedder
-from limmt.synthetic import write_corpus
+from limmt.stages.embed.features import motion_features, windows
+from limmt.stages.embed.pae import train_pae
+from limmt.stages.embed.run import EMBED_BATCH
 
 perf = time.perf_counter
 

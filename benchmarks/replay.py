@@ -15,11 +15,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from limmt.formats.synthetic import Synthesizer
 from limmt.formats.unitree_csv import UnitreeCsv
-from limmt.replay import Replayer
-from limmt.robot import load_robot
-from limmt.robot_model import load_mujoco
-from limmt.synthetic import Synthesizer
+from limmt.robot.model import load_mujoco
+from limmt.robot.replay import Replayer
+from limmt.robot.spec import load_robot
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "lafan1_g1_csv"
 

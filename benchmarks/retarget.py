@@ -15,13 +15,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from limmt.executor import InlineExecutor, LocalExecutor
 from limmt.formats.corpus import Corpus
+from limmt.human.skeletons import LAFAN1
+from limmt.pipeline.executor import InlineExecutor, LocalExecutor
 from limmt.retarget.mapping import load_mapping
 from limmt.retarget.retargeter import RetargetConfig, WholeBodyIK, compute_targets, resample_positions, retarget
-from limmt.retarget.skeletons import LAFAN1
-from limmt.retargeting import retarget_corpus
-from limmt.robot import load_robot
+from limmt.retarget.run import retarget_corpus
+from limmt.robot.spec import load_robot
 from limmt.testing import make_human_motion
 
 AMASS_FRAMES = 40 * 3600 * 30
@@ -68,7 +68,7 @@ def main() -> None:
           f"({bare / whole:.2f} of the bare loop); goal >= 2,000; GMR publishes 35-70")
 
     if (DATA / "amass" / "amass_sample.npz").exists():
-        from limmt.retarget.amass import read_amass
+        from limmt.formats.amass import read_amass
 
         [sample] = read_amass(DATA / "amass" / "amass_sample.npz")
         smpl = load_mapping("g1", sample.skeleton.name)

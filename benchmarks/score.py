@@ -27,17 +27,16 @@ from pathlib import Path
 import numpy as np
 from replay import DATA, bare_loop, best_of  # benchmarks/replay.py, beside this script
 
-from limmt.complexity import motion_complexity
-from limmt.executor import Executor, InlineExecutor, LocalExecutor
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
+from limmt.formats.synthetic import write_corpus
 from limmt.formats.unitree_csv import UnitreeCsv
-from limmt.plugins.builtin.physics import PhysicsScorer
-from limmt.replay import Replayer
-from limmt.robot import load_robot
-from limmt.robot_model import load_mujoco
-from limmt.scoring import ScoreRun, score_corpus
-from limmt.synthetic import write_corpus
+from limmt.pipeline.executor import Executor, InlineExecutor, LocalExecutor
+from limmt.robot.model import load_mujoco
+from limmt.robot.replay import Replayer
+from limmt.robot.spec import load_robot
+from limmt.stages.score.physics import PhysicsScorer
+from limmt.stages.score.run import ScoreRun, score_corpus
 
 perf = time.perf_counter
 CLIP_FRAMES = 300  # 10 s at 30 fps
@@ -69,7 +68,7 @@ def build_corpus(path: Path, frames: int, seed: int) -> tuple[Corpus, str]:
                 f"{', '.join(map(str, CUT_OFFSETS))}")
     else:
         write_corpus(path, max(1, round(frames / SYNTHETIC_MEAN_FRAMES)), seed)
-        what = "synthetic clips (limmt.synthetic.write_corpus, 2-10 s, 30% with an artifact)"
+        what = "synthetic clips (limmt.formats.synthetic.write_corpus, 2-10 s, 30% with an artifact)"
     return Corpus.open(path, writable=True), what
 
 
@@ -114,8 +113,8 @@ def check(result: Timed, clips: int, frames: int) -> None:
 def profile(scorer: PhysicsScorer, clips: list[Clip]) -> tuple[dict[str, float], float]:
     """Seconds of each part of ``PhysicsScorer.score`` over ``clips`` (one pass), and of ``score`` itself over them
     (another pass)."""
-    replayer, robot, lam = scorer.replayer, scorer.robot, scorer.config.complexity_lambda
-    parts = dict.fromkeys(["replay", *(f"term {term.name}" for term in scorer.terms), "complexity"], 0.0)
+    replayer, robot = scorer.replayer, scorer.robot
+    parts = dict.fromkeys(["replay", *(f"term {term.name}" for term in scorer.terms)], 0.0)
     for clip in clips:
         t0 = perf()
         replay = replayer.replay(clip.qpos, clip.fps)
@@ -124,9 +123,6 @@ def profile(scorer: PhysicsScorer, clips: list[Clip]) -> tuple[dict[str, float],
             t0 = perf()
             term(replay, robot)
             parts[f"term {term.name}"] += perf() - t0
-        t0 = perf()
-        motion_complexity(replay.joint_vel, replay.joint_acc, lam)
-        parts["complexity"] += perf() - t0
     t0 = perf()
     for clip in clips:
         scorer.score(clip)

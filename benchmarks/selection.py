@@ -31,7 +31,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from limmt.wfps import weighted_fps, weighted_fps_direct
+from limmt.stages.select.wfps import weighted_fps, weighted_fps_direct
 
 DIMS = 16
 GOAL_S = 10.0

@@ -7,6 +7,8 @@ Fixtures:
     limmt_tiny_corpus: a corpus store of a few short, smooth G1 clips (two frame rates, two sources) in a temporary
         folder.
 
+The command line: ``invoke(["corpus", "info", store, "--json"])`` runs ``limmt`` in the test's process.
+
 Human motion: ``make_human_motion`` (a smooth clip on a human skeleton), ``write_bvh`` (a clip as a LaFAN1-style
 BVH file) and ``write_body_model`` (a stand-in SMPL-family model file for ``--body-model``).
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -22,11 +25,11 @@ import pytest
 from limmt import quaternion
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
+from limmt.human.fk import forward_kinematics, rest_positions, to_local
+from limmt.human.motion import HumanMotion, Skeleton
+from limmt.human.skeletons import LAFAN1, Y_UP_TO_Z_UP
 from limmt.plugins.manager import LimmtPluginManager, build_plugin_manager, set_plugin_manager
-from limmt.retarget.fk import forward_kinematics, rest_positions, to_local
-from limmt.retarget.human import HumanMotion, Skeleton
-from limmt.retarget.skeletons import LAFAN1, Y_UP_TO_Z_UP
-from limmt.robot import RobotSpec, load_robot
+from limmt.robot.spec import RobotSpec, load_robot
 
 
 def make_clip(robot: RobotSpec | None = None, *, frames: int = 60, fps: float = 30.0, seed: int = 0,
@@ -139,6 +142,16 @@ def write_body_model(path: Path, rest_joints: np.ndarray, parents: np.ndarray, s
     kintree = np.stack([np.where(parents < 0, 2**32 - 1, parents), np.arange(count)]).astype(np.uint32)
     np.savez(path, v_template=rest_joints, shapedirs=shapedirs, J_regressor=np.eye(count), kintree_table=kintree,
              f=np.zeros((0, 3), dtype=np.uint32))
+
+
+def invoke(args: Sequence[str]) -> Any:
+    """Run ``limmt ARGS...`` in this process (with the process-wide plugin manager, so a plugin the test registered
+    is there) and return Click's result: ``exit_code``, ``stdout``, ``stderr``, ``output``."""
+    from click.testing import CliRunner
+
+    from limmt.cli import cli
+
+    return CliRunner().invoke(cli, [str(arg) for arg in args])
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ import numpy as np
 
 from limmt.formats.base import MotionFormat
 from limmt.formats.clip import Clip
-from limmt.robot import load_robot
+from limmt.robot.spec import load_robot
 
 
 def assert_round_trip(fmt: MotionFormat, clip: Clip, tmp_path: Path, **options: Any) -> Clip:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from limmt.robot import load_robot
-from limmt.robot_model import load_mujoco
+from limmt.robot.model import load_mujoco
+from limmt.robot.spec import load_robot
 
 ROBOT = load_robot()
 STAND_HEIGHT = float(load_mujoco().key("stand").qpos[2])

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from limmt.robot import load_robot
+from limmt.robot.spec import load_robot
 from limmt.testing import make_clip
 
 

@@ -1,7 +1,7 @@
 """An example limmt plugin: the ``motion_json`` format, a JSON file of MuJoCo qpos rows with joint names.
 
-A format is a ``limmt.formats.MotionFormat`` subclass (name, suffixes, ``read``, optionally ``sniff`` and ``write``)
-registered from a ``register_formats`` hook.
+A format is a ``MotionFormat`` subclass (name, suffixes, ``read``, optionally ``sniff`` and ``write``) registered
+from a ``register_formats`` hook; like everything a plugin needs, it comes from ``limmt.plugin_api``.
 """
 
 from __future__ import annotations
@@ -11,11 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-import limmt
-from limmt.errors import MotionFileError
-from limmt.formats import Clip, MotionFormat, WriteOptions
-from limmt.formats.base import clip_from_file
-from limmt.robot import RobotSpec
+from limmt.plugin_api import Clip, MotionFileError, MotionFormat, RobotSpec, WriteOptions, clip_from_file, hookimpl
 
 
 class MotionJson(MotionFormat):
@@ -51,6 +47,6 @@ class MotionJson(MotionFormat):
                                     "qpos": clip.qpos.astype(np.float64).tolist()}))
 
 
-@limmt.hookimpl
+@hookimpl
 def register_formats(register):
     register(MotionJson())

@@ -1,8 +1,8 @@
 """An example limmt plugin: the ``nearest-pose`` tracker and the ``arm_reach`` physics penalty term.
 
-A tracker is a ``limmt.tracker.Tracker`` subclass (``train``, ``evaluate`` returning one ``Rollout`` per test clip)
-registered from a ``register_trackers`` hook; a penalty term is a ``limmt.penalties.PenaltyTerm`` subclass registered
-from ``register_penalties``, which the physics scorer then weighs like its own terms.
+A tracker is a ``Tracker`` subclass (``train``, ``evaluate`` returning one ``Rollout`` per test clip) registered from a
+``register_trackers`` hook; a penalty term is a ``PenaltyTerm`` subclass registered from ``register_penalties``, which
+the physics scorer then weighs like its own terms. Everything comes from ``limmt.plugin_api``.
 """
 
 from __future__ import annotations
@@ -13,14 +13,19 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-import limmt
-from limmt.errors import LimmtError
-from limmt.formats.clip import Clip
-from limmt.kinematics import body_names, body_poses
-from limmt.penalties import PenaltyTerm, TermConfig
-from limmt.replay import Replay
-from limmt.robot import RobotSpec
-from limmt.tracker import Rollout, Tracker
+from limmt.plugin_api import (
+    Clip,
+    LimmtError,
+    PenaltyTerm,
+    Replay,
+    RobotSpec,
+    Rollout,
+    TermConfig,
+    Tracker,
+    body_names,
+    body_poses,
+    hookimpl,
+)
 
 POSES = "poses.npy"
 
@@ -121,11 +126,11 @@ class ArmReach(PenaltyTerm):
         return float(np.clip(excess, 0.0, None).max(axis=1).mean())
 
 
-@limmt.hookimpl
+@hookimpl
 def register_trackers(register):
     register(NearestPose)
 
 
-@limmt.hookimpl
+@hookimpl
 def register_penalties(register):
     register(ArmReach)

@@ -5,18 +5,17 @@ Names are imported on first use, so commands that only read a store's metadata s
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from limmt.lazy import lazy_names
 
 _EXPORTS = {
     "MotionFormat": "limmt.formats.base",
     "WriteOptions": "limmt.formats.base",
     "Clip": "limmt.formats.clip",
     "robot_clip": "limmt.formats.clip",
-    "ColumnInfo": "limmt.formats.corpus",
+    "ColumnInfo": "limmt.formats.metadata",
     "Corpus": "limmt.formats.corpus",
-    "CorpusWriter": "limmt.formats.corpus",
-    "SelectionInfo": "limmt.formats.corpus",
+    "CorpusWriter": "limmt.formats.writer",
+    "SelectionInfo": "limmt.formats.metadata",
     "FORMAT_VERSION": "limmt.formats.metadata",
     "Producer": "limmt.formats.producer",
 }
@@ -24,7 +23,4 @@ _EXPORTS = {
 __all__ = tuple(sorted(_EXPORTS))
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'limmt.formats' has no attribute {name!r}")
-    return getattr(importlib.import_module(_EXPORTS[name]), name)
+__getattr__, __dir__ = lazy_names(__name__, _EXPORTS)

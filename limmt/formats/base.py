@@ -12,11 +12,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from limmt.errors import LimmtError, MotionFileError
 from limmt.formats.clip import Clip, resample_clip, robot_clip
-from limmt.robot import RobotSpec
+from limmt.robot.spec import RobotSpec
 
 if TYPE_CHECKING:
-    from limmt.retarget.body_model import BodyModels
-    from limmt.retarget.human import HumanMotion
+    from limmt.human.body_model import BodyModels
+    from limmt.human.motion import HumanMotion
 
 
 class WriteOptions(BaseModel):

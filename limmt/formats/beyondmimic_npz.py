@@ -19,7 +19,7 @@ from pydantic import Field
 from limmt.errors import MotionFileError
 from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
-from limmt.robot import ROOT_DIM, RobotSpec
+from limmt.robot.spec import ROOT_DIM, RobotSpec
 
 DEFAULT_FPS = 50.0
 WORLD_BODY = "world"
@@ -120,7 +120,7 @@ class BeyondMimicNpz(MotionFormat):
         so BeyondMimic's own files list them differently; ``body_names`` is written so that loaders index bodies by
         name rather than position.
         """
-        from limmt import kinematics  # MuJoCo loads when a file is written, not when plugins are listed
+        from limmt.robot import kinematics  # MuJoCo loads when a file is written, not when plugins are listed
 
         clip, checked = self.prepare(clip, options)
         motion = kinematics.forward_kinematics(clip.qpos, clip.fps, robot)
@@ -142,7 +142,6 @@ class BeyondMimicNpz(MotionFormat):
                      joint_names=np.array(robot.joint_names), body_names=np.array(self.body_names(robot, checked)))
 
     def body_names(self, robot: RobotSpec, options: WriteOptions) -> list[str]:
-        from limmt import kinematics
-
+        from limmt.robot import kinematics
         names = list(kinematics.body_names(robot))
         return [WORLD_BODY, *names] if self.write_options(options).layout == "holosoma" else names

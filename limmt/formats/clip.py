@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from limmt.quaternion import normalize_continuous, slerp
-from limmt.robot import ROOT_DIM, RobotSpec
+from limmt.robot.spec import ROOT_DIM, RobotSpec
 from limmt.timeseries import linear_samples
 
 

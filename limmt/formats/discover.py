@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import glob
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from limmt.errors import UnknownChoiceError
 from limmt.formats.base import MotionFormat
-from limmt.plugins.registry import Registry
 
 
 @dataclass
@@ -26,14 +26,20 @@ class Discovery:
     ignored: set[Path] = field(default_factory=set)
 
 
-def discover(paths: Iterable[str | Path], registry: Registry, format_name: str | None = None) -> Discovery:
-    """Expand files, folders (recursively) and glob patterns into motion files with their formats.
+def discover(paths: Iterable[str | Path], formats: Sequence[MotionFormat],
+             format_name: str | None = None) -> Discovery:
+    """Expand files, folders (recursively) and glob patterns into motion files, each with the one of ``formats``
+    (the registered ones, in registration order) that reads it.
 
     With ``format_name`` every file is read as that format; otherwise by suffix, with ``sniff`` deciding among
-    formats that share one. Raises ``UnknownChoiceError`` for a ``format_name`` that is not registered.
+    formats that share one. Raises ``UnknownChoiceError`` for a ``format_name`` that is not among ``formats``.
     """
-    formats: list[MotionFormat] = [c.obj for c in registry.components("formats")]
-    forced = registry.get("formats", format_name).obj if format_name else None
+    formats = list(formats)
+    forced = None
+    if format_name:
+        forced = next((f for f in formats if f.name == format_name), None)
+        if forced is None:
+            raise UnknownChoiceError("format", format_name, [f.name for f in formats])
     suffixes = set(forced.suffixes) if forced else {s for f in formats for s in f.suffixes}
     found = Discovery()
     seen: set[Path] = set()

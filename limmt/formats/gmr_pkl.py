@@ -18,7 +18,7 @@ from limmt.formats.base import ExportEntry, MotionFormat, WriteOptions, clip_fro
 from limmt.formats.clip import Clip
 from limmt.formats.pickled import read_pickled_motion
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
-from limmt.robot import RobotSpec
+from limmt.robot.spec import RobotSpec
 
 KEYS = ("root_pos", "root_rot", "dof_pos", "fps")
 
@@ -47,7 +47,7 @@ class GmrPkl(MotionFormat):
         ``root_rot`` (T, 4) x,y,z,w, ``dof_pos`` (T, ndof) rad (float64), ``local_body_pos`` (T, B, 3) float32 m, the
         bodies' positions with the root at the origin and unrotated (GMR's convention), and ``link_body_list``
         (B names: the robot's bodies in MuJoCo order, no world body)."""
-        from limmt import kinematics  # MuJoCo loads when a file is written, not when plugins are listed
+        from limmt.robot import kinematics  # MuJoCo loads when a file is written, not when plugins are listed
 
         clip, _ = self.prepare(clip, options)
         qpos = clip.qpos.astype(np.float64)
@@ -67,8 +67,7 @@ class GmrPkl(MotionFormat):
             pickle.dump(motion, f)
 
     def body_names(self, robot: RobotSpec, options: WriteOptions) -> list[str]:
-        from limmt import kinematics
-
+        from limmt.robot import kinematics
         return list(kinematics.body_names(robot))
 
     def write_library(self, folder: Path, root: Path, entries: Sequence[ExportEntry]) -> list[str]:

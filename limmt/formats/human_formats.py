@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
+from limmt.formats.amass import is_amass_npz, read_amass
 from limmt.formats.base import HumanFormat
-from limmt.retarget.amass import is_amass_npz, read_amass
-from limmt.retarget.body_model import BodyModels
-from limmt.retarget.bvh import read_bvh
-from limmt.retarget.human import HumanMotion
-from limmt.retarget.phuma import read_phuma_smplx
+from limmt.formats.bvh import read_bvh
+from limmt.formats.phuma_smplx import read_phuma_smplx
+from limmt.human.body_model import BodyModels
+from limmt.human.motion import HumanMotion
 
 
 class AmassNpz(HumanFormat):

@@ -1,13 +1,13 @@
 """Importing motion files into a corpus: every readable clip is appended, every bad file reported and skipped.
 
-Formats of ``kind`` ``human`` (default ``robot``) give :class:`~limmt.retarget.human.HumanMotion` through
+Formats of ``kind`` ``human`` (default ``robot``) give :class:`~limmt.human.motion.HumanMotion` through
 ``read_human(path)`` and fill a human store; the others give robot clips through ``read(path, robot)``. One import
 takes files of one kind, into a store of that kind.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -18,8 +18,7 @@ from limmt.formats.base import MotionFormat
 from limmt.formats.corpus import Corpus, CorpusWriter
 from limmt.formats.discover import discover
 from limmt.formats.metadata import read_root_attrs
-from limmt.plugins.registry import Registry
-from limmt.robot import RobotSpec
+from limmt.robot.spec import RobotSpec
 
 
 @dataclass
@@ -51,7 +50,7 @@ def import_files(
     paths: Iterable[str | Path],
     store: str | Path,
     *,
-    registry: Registry,
+    formats: Sequence[MotionFormat],
     robot: RobotSpec,
     format_name: str | None = None,
     source: str | None = None,
@@ -65,6 +64,7 @@ def import_files(
     for ``robot`` up front, a human store at the first motion read, on that motion's skeleton).
 
     Args:
+        formats: the formats to read files with (the registry's: ``registry.objects("formats")``).
         robot: the robot of robot clips (unused for human files).
         source: the dataset label of the clips; defaults to each file's format name.
         body_model: a folder of licensed SMPL / SMPL+H / SMPL-X model files: human files then get each subject's
@@ -76,10 +76,10 @@ def import_files(
         LimmtError: for files of both kinds, or of another kind than the store's (before anything is read); in strict
             mode, for the first bad file (nothing of this import is kept).
     """
-    from limmt.retarget.body_model import BodyModels
+    from limmt.human.body_model import BodyModels
 
     body_models = BodyModels(body_model) if body_model is not None else None
-    found = discover(paths, registry, format_name)
+    found = discover(paths, formats, format_name)
     report = ImportReport(store=str(store), files=len(found.files), ignored=len(found.ignored),
                           failures=[(str(p), r) for p, r in found.problems])
     if strict and report.failures:

@@ -1,26 +1,53 @@
-"""The root metadata of a corpus store: format checks and the summary ``limmt corpus info`` shows.
+"""The root metadata of a corpus store: format checks, stats, the index of derived columns and selections, the
+provenance list, and the summary ``limmt corpus info`` shows.
 
 Everything ``info`` needs lives in the root ``zarr.json`` attributes, kept current by every commit: clip and frame
 counts, per-fps and per-source clip counts, total duration, and an index of derived columns and selections. So the
 summary of a million-clip corpus is one small JSON read, and this module needs neither numpy nor zarr, which keeps the
 command quick to start.
+
+:class:`CorpusMetadata` is the part of :class:`~limmt.formats.corpus.Corpus` answered from those attributes alone.
 """
 
 from __future__ import annotations
 
 import json
+import time
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import limmt
-from limmt.errors import CorpusError, CorpusVersionError
+from limmt.errors import CorpusError, CorpusVersionError, LimmtError
 
 FORMAT = "limmt-corpus"
 FORMAT_VERSION = "1.1"
 """1.1 added human stores (``kind: human``); robot stores are laid out as in 1.0."""
 KINDS = ("robot", "human")
 """What a store's frames can hold: robot clips (qpos) or human motion (joint poses on a skeleton)."""
+
+
+@dataclass(frozen=True)
+class ColumnInfo:
+    """A derived per-clip column: its path in the store, shape, dtype and producer attributes."""
+
+    path: str
+    shape: tuple[int, ...]
+    dtype: str
+    producer: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class SelectionInfo:
+    """A named selection: how many clips it holds and who made it."""
+
+    name: str
+    size: int
+    producer: dict[str, Any]
+
+
+# --------------------------------------------------------------------------------------------------- stats
 
 
 def empty_stats() -> dict[str, Any]:
@@ -44,6 +71,9 @@ def add_to_stats(stats: dict[str, Any], clips: list[dict[str, Any]]) -> dict[str
 def fps_key(fps: float) -> str:
     """30.0 -> "30", 29.97 -> "29.97": frame rates as JSON object keys."""
     return str(int(fps)) if float(fps).is_integer() else repr(float(fps))
+
+
+# --------------------------------------------------------------------------------------------------- format
 
 
 def check_format(path: Path, attrs: dict[str, Any]) -> None:
@@ -85,6 +115,49 @@ def read_root_attrs(path: str | Path) -> dict[str, Any]:
     return attrs
 
 
+# --------------------------------------------------------------------------------------------------- index
+
+
+def column_infos(attrs: dict[str, Any]) -> list[ColumnInfo]:
+    """Every derived column the root attributes index, sorted by path."""
+    return [ColumnInfo(path, tuple(info["shape"]), info["dtype"], info["producer"])
+            for path, info in sorted(attrs["columns"].items())]
+
+
+def selection_infos(attrs: dict[str, Any]) -> list[SelectionInfo]:
+    """Every selection the root attributes index, sorted by name."""
+    return [SelectionInfo(name, info["size"], info["producer"]) for name, info in sorted(attrs["selections"].items())]
+
+
+def is_name(part: str) -> bool:
+    """A path part of a derived array: letters, digits and _-.= only."""
+    return bool(part) and all(ch.isalnum() or ch in "_-.=" for ch in part)
+
+
+def check_column_path(path: str) -> None:
+    """Raise unless ``path`` may name a derived column: ``group/name`` or deeper, outside the corpus's own groups."""
+    parts = path.split("/")
+    if len(parts) < 2 or not all(map(is_name, parts)):
+        raise LimmtError(f"column path {path!r} must be group/name (letters, digits, _-.=), e.g. scores/physics/s_phy")
+    if parts[0] in ("frames", "clips", "selections"):
+        raise LimmtError(f"column path {path!r}: frames/, clips/ and selections/ belong to the corpus itself")
+
+
+def check_selection_name(name: str) -> None:
+    """Raise unless ``name`` may name a selection (one path part)."""
+    if not is_name(name):
+        raise LimmtError(f"selection name {name!r} must be letters, digits and _-.= only")
+
+
+def provenance_record(action: str, details: dict[str, Any] | None) -> dict[str, Any]:
+    """One entry of the ``provenance`` list: the action, this limmt's version, the local time, and ``details``."""
+    return {"action": action, "limmt": limmt.__version__, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **(details or {})}
+
+
+# --------------------------------------------------------------------------------------------------- summary
+
+
 def summarize(path: str | Path, attrs: dict[str, Any]) -> dict[str, Any]:
     """What ``limmt corpus info`` shows, from the root attributes alone: ``robot`` (its name) for a robot store,
     ``skeleton`` (``{name, joints}``, joints a count) for a human one."""
@@ -107,3 +180,67 @@ def summarize(path: str | Path, attrs: dict[str, Any]) -> dict[str, Any]:
         "columns": [{"path": p, **info} for p, info in sorted(attrs["columns"].items())],
         "selections": [{"name": n, **info} for n, info in sorted(attrs["selections"].items())],
     }
+
+
+class CorpusMetadata:
+    """What a :class:`~limmt.formats.corpus.Corpus` answers from its root attributes alone, without touching an
+    array: its kind and subject, the committed counts, provenance, the column and selection index and the summary."""
+
+    path: Path
+    _attrs: dict[str, Any]  # the root attributes as last read or committed
+
+    @property
+    def attrs(self) -> dict[str, Any]:
+        return self._attrs
+
+    @property
+    def format_version(self) -> str:
+        return str(self._attrs["format_version"])
+
+    @property
+    def kind(self) -> str:
+        """``robot`` or ``human``: what the store's frames hold."""
+        return str(self._attrs["kind"])
+
+    def _require_kind(self, kind: str) -> None:
+        if self.kind == kind:
+            return
+        if self.kind == "human":
+            raise CorpusError(f"{self.path} holds human motion ({self._attrs['skeleton']['name']} skeleton), not "
+                              f"robot clips; retarget it to a robot store with `limmt retarget` first")
+        raise CorpusError(f"{self.path} holds robot clips ({self.robot_name}), not human motion")
+
+    @property
+    def robot_name(self) -> str:
+        self._require_kind("robot")
+        return str(self._attrs["robot"]["name"])
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The robot's joint names in qpos order (a robot store's)."""
+        self._require_kind("robot")
+        return list(self._attrs["robot"]["joint_names"])
+
+    @property
+    def n_clips(self) -> int:
+        return int(self._attrs["n_clips"])
+
+    @property
+    def n_frames(self) -> int:
+        return int(self._attrs["n_frames"])
+
+    @property
+    def provenance(self) -> list[dict[str, Any]]:
+        return list(self._attrs.get("provenance", []))
+
+    def columns(self) -> list[ColumnInfo]:
+        """Every derived per-clip column, sorted by path."""
+        return column_infos(self._attrs)
+
+    def selections(self) -> list[SelectionInfo]:
+        """Every named selection, sorted by name."""
+        return selection_infos(self._attrs)
+
+    def summary(self) -> dict[str, Any]:
+        """What ``limmt corpus info`` shows, from the root attributes alone (see ``limmt.formats.metadata``)."""
+        return summarize(self.path, self._attrs)

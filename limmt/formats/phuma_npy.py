@@ -13,7 +13,7 @@ from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
 from limmt.formats.pickled import read_pickled_motion
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
-from limmt.robot import RobotSpec
+from limmt.robot.spec import RobotSpec
 
 REDUCED_VARIANT = "23dof"
 

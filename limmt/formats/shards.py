@@ -3,7 +3,7 @@ Blosc on every core straight into the output.
 
 zarr-python reads the same data at about a sixth of the speed of ``np.load`` on this project's machines: its event
 loop handles each chunk and copies it in one thread, while Blosc itself decodes LZ4 at several GB/s per core. This
-module reads only arrays whose layout it fully understands, as written by :mod:`limmt.formats.corpus` (regular
+module reads only arrays whose layout it fully understands, as written by :mod:`limmt.formats.layout` (regular
 chunk grid, one ``sharding_indexed`` codec with little-endian ``bytes`` + ``blosc`` inside and a ``bytes`` +
 ``crc32c`` index at the end of each shard, on a local directory store); :func:`frame_reader` returns ``None`` for
 anything else and the corpus reads through Zarr. Writing always goes through Zarr.

@@ -12,7 +12,7 @@ from limmt.errors import LimmtError, MotionFileError
 from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
-from limmt.robot import ROOT_DIM, RobotSpec
+from limmt.robot.spec import ROOT_DIM, RobotSpec
 
 FPS = 30.0
 

@@ -6,17 +6,11 @@ import numpy as np
 import zarr
 
 from limmt.errors import LimmtError
-from limmt.formats.corpus import (
-    FRAME_ARRAYS,
-    FRAMES_PER_SHARD,
-    HUMAN_JOINT_WIDTH,
-    Corpus,
-    clip_columns,
-    skeleton_problems,
-)
+from limmt.formats.corpus import Corpus
+from limmt.formats.layout import FRAME_ARRAYS, FRAMES_PER_SHARD, HUMAN_JOINT_WIDTH, clip_columns, skeleton_problems
 from limmt.formats.metadata import add_to_stats, empty_stats
 from limmt.quaternion import NORM_TOLERANCE
-from limmt.robot import ROOT_DIM, load_robot
+from limmt.robot.spec import ROOT_DIM, load_robot
 
 
 def validate_corpus(corpus: Corpus) -> list[str]:

@@ -34,7 +34,8 @@ def register_formats(register: Register) -> None:
 
 @hookspec
 def register_penalties(register: Register) -> None:
-    """Register physics penalty terms (subclasses of ``limmt.penalties.PenaltyTerm``) for the physics scorer."""
+    """Register physics penalty terms (``PenaltyTerm`` subclasses, ``limmt.stages.score.penalty``) for the physics
+    scorer."""
 
 
 @hookspec

@@ -26,7 +26,7 @@ from limmt.plugins.registry import KIND_SINGULAR, KINDS, Component, Registry
 ENTRY_POINT_GROUP = "limmt"
 
 DEFAULT_PLUGINS = ("limmt.plugins.builtin.formats", "limmt.plugins.builtin.penalties",
-                   "limmt.plugins.builtin.physics", "limmt.plugins.builtin.embedders",
+                   "limmt.plugins.builtin.scorers", "limmt.plugins.builtin.embedders",
                    "limmt.plugins.builtin.samplers", "limmt.plugins.builtin.command_tracker",
                    "limmt.plugins.builtin.trackers")
 """Modules of the built-in plugins, registered exactly as third-party plugins are."""
@@ -105,6 +105,9 @@ class LimmtPluginManager(pluggy.PluginManager):
                     if not isinstance(name, str) or not name:
                         raise PluginError(f"a {KIND_SINGULAR[_kind]} must have a non-empty string `name`, "
                                           f"got {obj!r}")
+                    check = getattr(obj, "check_contract", None)  # a component's own rules, e.g. a scorer's roles
+                    if callable(check):
+                        check()
                     _batch.append(Component(_kind, name, obj, _impl.plugin_name, package, version))
 
                 try:

@@ -55,6 +55,10 @@ class Registry:
         kinds = KINDS if kind is None else (kind,)
         return [c for k in kinds for c in self._by_kind[k].values()]
 
+    def objects(self, kind: str) -> list[Any]:
+        """The registered objects of ``kind`` (format instances, scorer classes, ...), in registration order."""
+        return [c.obj for c in self._by_kind[kind].values()]
+
     def get(self, kind: str, name: str) -> Component:
         """The component ``name`` of ``kind``; an unknown name raises an error that lists the registered ones."""
         try:
@@ -72,4 +76,6 @@ class Registry:
         defaults spelled out. ``args`` go to the component after its config (e.g. the robot)."""
         data = settings.model_dump() if hasattr(settings, "model_dump") else dict(settings or {})
         component = self.get(kind, data.pop("type", default)).obj
-        return component(component.Config.model_validate(data), *args)
+        # The registry goes along as validation context, for configs that refer to other components (the physics
+        # scorer's penalty terms).
+        return component(component.Config.model_validate(data, context={"registry": self}), *args)

@@ -23,11 +23,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip, robot_clip
+from limmt.human.fk import rest_positions
+from limmt.human.motion import HumanMotion
 from limmt.quaternion import to_matrix
-from limmt.retarget.fk import rest_positions
-from limmt.retarget.human import HumanMotion
 from limmt.retarget.mapping import MappingTable, bone_lengths, human_frames
-from limmt.robot import ROOT_DIM, RobotSpec
+from limmt.robot.spec import ROOT_DIM, RobotSpec
 from limmt.timeseries import linear_samples
 
 
@@ -153,7 +153,7 @@ class WholeBodyIK:
     def __init__(self, robot: RobotSpec, table: MappingTable) -> None:
         import placo
 
-        from limmt.robot_model import load_placo
+        from limmt.robot.model import load_placo
 
         self.robot_spec = robot
         self.table = table
@@ -212,7 +212,7 @@ class WholeBodyIK:
 
 def ground_shift(qpos: np.ndarray, fps: float, robot: RobotSpec) -> float:
     """The vertical shift (m) that puts the median over frames of the lowest sole point at z = 0."""
-    from limmt.replay import Replayer
+    from limmt.robot.replay import Replayer
 
     replay = Replayer(robot.name).replay(qpos, fps)
     return -float(np.median(replay.lowest_sole))
@@ -257,9 +257,9 @@ def quality(clip: Clip, targets: Targets, shift: float, robot: RobotSpec) -> dic
     sliding and penetration, the share of frames with a joint at its limit, the mean angle between the orientation
     targets and what the IK reached (its residual), the ground shift and the leg ratio (units in
     ``QUALITY_UNITS``)."""
-    from limmt.kinematics import body_poses
-    from limmt.plugins.builtin.penalties import FootSliding, Penetration
-    from limmt.replay import Replayer
+    from limmt.robot.contact import mean_floor_penetration, planted_slip
+    from limmt.robot.kinematics import body_poses
+    from limmt.robot.replay import Replayer
 
     replay = Replayer(robot.name).replay(clip.qpos, clip.fps)
     errors = []
@@ -279,7 +279,7 @@ def quality(clip: Clip, targets: Targets, shift: float, robot: RobotSpec) -> dic
     at_limit = (joints <= limits[:, 0] + 1e-3) | (joints >= limits[:, 1] - 1e-3)
     return {
         "key_error_mean": float(error.mean()), "key_error_max": float(error.max()),
-        "foot_sliding": float(FootSliding()(replay, robot)), "penetration": float(Penetration()(replay, robot)),
+        "foot_sliding": planted_slip(replay) * 10.0, "penetration": mean_floor_penetration(replay),
         "limit_hits": float(at_limit.any(axis=1).mean()), "orientation_error": float(np.mean(angles)),
         "ground_shift": shift, "leg_ratio": targets.leg_ratio,
     }

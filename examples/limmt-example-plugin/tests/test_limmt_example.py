@@ -1,13 +1,12 @@
 from __future__ import annotations
 
+import json
+
 import limmt_example
 import numpy as np
 
-from limmt.formats import Corpus
-from limmt.formats.importer import import_files
-from limmt.plugins import get_registry
-from limmt.robot import load_robot
-from limmt.testing import make_clip
+from limmt.plugin_api import Corpus, get_registry, load_robot
+from limmt.testing import invoke, make_clip
 
 
 def test_the_format_registers_and_round_trips(limmt_plugin_manager, tmp_path):
@@ -25,7 +24,9 @@ def test_corpus_import_reads_it_like_a_built_in(limmt_plugin_manager, tmp_path):
     for seed in range(3):
         fmt.write(make_clip(frames=30, seed=seed), tmp_path / f"m{seed}.json", load_robot())
     (tmp_path / "other.json").write_text('{"unrelated": true}')
-    report = import_files([tmp_path], tmp_path / "c.zarr", registry=get_registry(), robot=load_robot())
-    assert report.clips_added == 3
-    assert [path.endswith("other.json") for path, _ in report.failures] == [True]
+    result = invoke(["corpus", "import", tmp_path, "--out", tmp_path / "c.zarr", "--json"])
+    assert result.exit_code == 1, result.output  # one file is not a motion: reported, the rest imported
+    report = json.loads(result.stdout)
+    assert report["clips_added"] == 3
+    assert [failure["path"].endswith("other.json") for failure in report["failures"]] == [True]
     assert Corpus.open(tmp_path / "c.zarr").summary()["sources"] == {"motion_json": 3}

@@ -5,14 +5,9 @@ import json
 import limmt_tracker_example
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from limmt.cli import cli
-from limmt.plugins import get_registry
-from limmt.plugins.builtin.physics import PhysicsScorer
-from limmt.spec import parse_spec
-from limmt.testing import make_clip
-from limmt.tracker import make_tracker
+from limmt.plugin_api import PhysicsScorer, get_registry, make_tracker, parse_spec
+from limmt.testing import invoke, make_clip
 
 
 @pytest.fixture
@@ -28,7 +23,7 @@ def test_the_plugin_registers_a_tracker_and_a_penalty_term(registered):
 
 
 def test_nearest_pose_errors_depend_on_the_training_set(registered, tmp_path):
-    tracker = make_tracker({"type": "nearest-pose"})
+    tracker = make_tracker(get_registry(), {"type": "nearest-pose"})
     train = [make_clip(frames=60, seed=seed) for seed in range(3)]
     test = [make_clip(frames=40, seed=10)]
     (same,) = tracker.evaluate(tracker.train(train[:1], tmp_path / "a"), train[:1], tmp_path / "a")
@@ -43,8 +38,7 @@ def test_nearest_pose_errors_depend_on_the_training_set(registered, tmp_path):
 
 
 def test_limmt_track_runs_it(registered, limmt_tiny_corpus):
-    result = CliRunner().invoke(cli, ["track", str(limmt_tiny_corpus.path), "--tracker", "nearest-pose", "--set",
-                                      "stride=3", "--json"], catch_exceptions=False)
+    result = invoke(["track", limmt_tiny_corpus.path, "--tracker", "nearest-pose", "--set", "stride=3", "--json"])
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["tracker"] == "nearest-pose" and report["test_clips"] == 5

@@ -13,17 +13,17 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 import limmt
-from limmt.embedder import Embedder, FitProgress
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
-from limmt.motion_features import feature_count, frames_at, motion_features, window_count, window_starts, windows
-from limmt.pae_config import PAEConfig
 from limmt.plugins.hookspecs import Register
-from limmt.robot import ROOT_DIM
+from limmt.robot.spec import ROOT_DIM
+from limmt.stages.embed.embedder import Embedder, FitProgress
+from limmt.stages.embed.features import feature_count, frames_at, motion_features, window_count, window_starts, windows
+from limmt.stages.embed.pae_config import PAEConfig
 
 if TYPE_CHECKING:  # the network (and torch) is imported when a model is fitted or loaded, not to read a spec
-    from limmt.pae import TrainedPAE
+    from limmt.stages.embed.pae import TrainedPAE
 
 
 class StatsConfig(BaseModel):
@@ -107,9 +107,9 @@ class PaeSettings(PAEConfig):
 
 
 class PaeEmbedder(Embedder):
-    """The paper's Harmonic Motion Embedding: a Periodic Autoencoder (:mod:`limmt.pae`) trained on windows of the
-    kept clips' motion features (:mod:`limmt.motion_features`); a clip's embedding is the mean over its windows of
-    ``[A_w, F_w]``, D = 2k (amplitudes in latent units, then frequencies in Hz).
+    """The paper's Harmonic Motion Embedding: a Periodic Autoencoder (:mod:`limmt.stages.embed.pae`) trained on windows
+    of the kept clips' motion features (:mod:`limmt.stages.embed.features`); a clip's embedding is the mean over its
+    windows of ``[A_w, F_w]``, D = 2k (amplitudes in latent units, then frequencies in Hz).
 
     Windows start every ``stride_s`` seconds, and one more ends flush with the clip's end. A clip shorter than one
     window is one window, padded by holding its first and last poses (see ``motion_features``).
@@ -164,7 +164,7 @@ class PaeEmbedder(Embedder):
             if on_progress is not None:
                 on_progress(f"epoch {min(epochs, (done - 1) // batches + 1)}/{epochs}", done, count, loss)
 
-        from limmt.pae import train_pae
+        from limmt.stages.embed.pae import train_pae
 
         self._trained = train_pae(cut, self._network_config, on_batch=batch_done)
         return {"windows": int(chosen.size), "of_windows": total, "final_loss": self._trained.final_loss,
@@ -174,7 +174,7 @@ class PaeEmbedder(Embedder):
         self._model.save(path)
 
     def load(self, path: Path) -> dict[str, Any]:
-        from limmt.pae import TrainedPAE
+        from limmt.stages.embed.pae import TrainedPAE
 
         trained = TrainedPAE.load(path)
         mine, theirs = (c.model_dump(exclude={"device"}) for c in (self._network_config, trained.config))

@@ -7,10 +7,10 @@ import numpy as np
 from pydantic import Field
 
 import limmt
-from limmt.kmeans import kmeans
 from limmt.plugins.hookspecs import Register
-from limmt.sampler import Candidates, Sampler, SamplerConfig
-from limmt.wfps import weighted_fps
+from limmt.stages.select.kmeans import kmeans
+from limmt.stages.select.sampler import Candidates, Sampler, SamplerConfig
+from limmt.stages.select.wfps import weighted_fps
 
 
 class WfpsConfig(SamplerConfig):
@@ -43,19 +43,21 @@ class Complexity(Sampler):
 
     name = "complexity"
     description = "the top-K clips by complexity (alpha = 0)"
+    uses = frozenset({"complexity"})
 
     def choose(self, candidates: Candidates, count: int) -> np.ndarray:
         return np.argsort(-candidates.complexity, kind="stable")[:count]
 
 
 class PhysicsTop(Sampler):
-    """The clips with the highest S_phy; ties to the lowest index."""
+    """The clips with the highest score (S_phy for the physics scorer); ties to the lowest index."""
 
     name = "physics-top"
-    description = "the top-K clips by physical score"
+    description = "the top-K clips by the scorer's score (S_phy)"
+    uses = frozenset({"score"})
 
     def choose(self, candidates: Candidates, count: int) -> np.ndarray:
-        return np.argsort(-candidates.s_phy, kind="stable")[:count]
+        return np.argsort(-candidates.score, kind="stable")[:count]
 
 
 class RandomConfig(SamplerConfig):
@@ -68,6 +70,7 @@ class RandomSampler(Sampler):
     name = "random"
     description = "a seeded uniformly random subset"
     Config = RandomConfig
+    uses = frozenset()
 
     def choose(self, candidates: Candidates, count: int) -> np.ndarray:
         return np.random.default_rng(self.config.seed).choice(candidates.clips.size, count, replace=False)
@@ -79,6 +82,7 @@ class AllKept(Sampler):
     name = "all"
     description = "every candidate (the physics filter alone)"
     sized = False
+    uses = frozenset()
 
     def choose(self, candidates: Candidates, count: int) -> np.ndarray:
         return np.arange(candidates.clips.size)

@@ -4,7 +4,7 @@ It asks whether the robot's own actuators, driven straight at the reference, can
 (time to fall, drift, and with ``root_assist`` how much outside help the clip needs), never a policy's tracking
 performance. Open-loop PD has no balance feedback, so clips that walk or dance fall within seconds without assistance.
 
-Physics. The robot's scene model (``limmt.robot_model.load_mujoco(scene=True)``: floor, 0.002 s timestep, 29 motors
+Physics. The robot's scene model (``limmt.robot.model.load_mujoco(scene=True)``: floor, 0.002 s timestep, 29 motors
 whose ``ctrlrange`` is the effort limit). Each motor becomes a PD servo inside MuJoCo, so the physics rate needs no
 Python: force ``kp·(a − q) − kd·q̇`` clipped to the motor's effort limit (``forcerange``), where the actuator state
 ``a`` integrates the control (``dyntype = integrator``). Per reference frame ``k`` the tracker sets ``a`` to the
@@ -20,7 +20,7 @@ with the reference frame: joint error (mean absolute over the joints the clip ha
 
 Stop. The rollout ends, setting ``failed_at``, when the mean key-body error has exceeded ``stop_deviation_m`` (phc's
 0.5 m) for longer than ``grace_s``, when the pelvis falls below ``min_pelvis_height_m``, or when the simulation
-diverges. :mod:`limmt.metrics` judges failure either way.
+diverges. :mod:`limmt.stages.track.metrics` judges failure either way.
 
 Root assistance (``root_assist: true``). A virtual PD wrench on the pelvis towards the reference root pose, world
 frame: ``F = kp_pos·(p_ref − p) + kd_pos·(v_ref − v)``, ``τ = kp_rot·log(q_ref ⊗ q⁻¹) + kd_rot·(ω_ref − ω)``, with
@@ -50,18 +50,18 @@ from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
 from limmt.plugins.hookspecs import Register
 from limmt.quaternion import conjugate, multiply, rotate, rotation_vector
-from limmt.robot import ROOT_DIM, RobotSpec
-from limmt.robot_model import mujoco_spec
-from limmt.tracker import Rollout, Tracker
+from limmt.robot.model import mujoco_spec
+from limmt.robot.spec import ROOT_DIM, RobotSpec
+from limmt.stages.track.tracker import Rollout, Tracker
 
 # Default gains follow BeyondMimic's G1 rule (whole_body_tracking robots/g1.py, also mjlab's): kp = I·ω², kd = 2ζ·I·ω,
 # with I the reflected rotor inertia of the joint's Unitree motor (kg·m²) and ζ = 2. BeyondMimic's ω = 2π·10 Hz suits
 # a policy that balances the robot; replayed open loop, the standing G1 folds at the ankles with it (kp = 28.5 N·m/rad
 # for an ankle's two 5020 motors, against m·g·h ≈ 35 kg · 9.81 m/s² · 0.65 m ≈ 220 N·m/rad of gravity torque per
-# radian of lean). The bandwidth was chosen by measurement on the standing G1 (tests/test_trackers.py): at 30 Hz it
-# stands but sways by about 3 cm, and swinging both arms ±0.6 rad at 0.5 Hz tips it over; at 50 Hz it holds that swing
-# within 1 cm; from about 80 Hz the explicit servo at the 2 ms step starts to chatter (ω·dt nears 1). Torques are
-# clipped to the effort limits whatever the gains, so stiffness sets how hard the motors try, not what they can do.
+# radian of lean). The bandwidth was chosen by measurement on the standing G1 (tests/plugins/builtin/test_trackers.py):
+# at 30 Hz it stands but sways by about 3 cm, and swinging both arms ±0.6 rad at 0.5 Hz tips it over; at 50 Hz it holds
+# that swing within 1 cm; from about 80 Hz the explicit servo at the 2 ms step starts to chatter (ω·dt nears 1). Torques
+# are clipped to the effort limits whatever the gains, so stiffness sets how hard the motors try, not what they can do.
 MOTOR_INERTIA = {"7520-14": 0.010177520, "7520-22": 0.025101925, "5020": 0.003609725, "ankle/waist 2×5020": 0.00721945,
                  "4010": 0.00425}
 """Reflected inertia (kg·m²) of the G1's motors, from Unitree via BeyondMimic; two 5020s drive an ankle or waist

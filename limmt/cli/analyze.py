@@ -1,0 +1,99 @@
+"""``limmt analyze``: study a scored corpus: Adaptive Ratio Selection (``ars``) and the calibration of the physics
+weights (``calibrate``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import click
+from rich.table import Table
+
+from limmt.cli.common import ListingGroup, err, json_option, out, print_json, scorer_option
+from limmt.plugins import get_registry
+
+
+@click.group(cls=ListingGroup)
+def analyze() -> None:
+    """Study a scored corpus: calibrate the physics weights, estimate the selection ratio."""
+
+
+def _term_role(value: str) -> tuple[str, str]:
+    term, _, role = value.partition("=")
+    if not role:
+        raise click.BadParameter(f"expected TERM=ROLE, e.g. jerk=friendly; got {value!r}")
+    return term, role
+
+
+@analyze.command("ars")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--embedding", help="Use embeddings/<EMBEDDING> [default: the store's only embedding]")
+@click.option("--no-filter", is_flag=True, help="Over every valid clip, not only the kept ones.")
+@scorer_option
+@json_option
+def analyze_ars(store: Path, embedding: str | None, no_filter: bool, scorer_name: str, json_: bool) -> None:
+    """Adaptive Ratio Selection: d_eff (principal components for 95 % of the variance of the candidates'
+    standardised embeddings), EDR = d_eff/D, and the ratio r* = 0.5·EDR² with the count it selects."""
+    from limmt.formats.corpus import Corpus
+    from limmt.stages.score.scorer import scorer_roles
+    from limmt.stages.select.sampler import SamplerConfig, corpus_ars
+
+    roles = scorer_roles(get_registry(), scorer_name)
+    config = SamplerConfig(embedding=embedding, physics_filter=not no_filter, ratio="auto")
+    result = corpus_ars(Corpus.open(store), config, roles)
+    if json_:
+        print_json(dataclasses.asdict(result))
+        return
+    table = Table(show_header=False, box=None)
+    for key, value in dataclasses.asdict(result).items():
+        table.add_row(key, f"{value:.4g}" if isinstance(value, float) else f"{value:,}")
+    out.print(table)
+
+
+@analyze.command("calibrate")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--percentile", type=click.FloatRange(0, 100, min_open=True), default=95.0, show_default=True,
+              help="The percentile of each term over the valid clips taken as its boundary.")
+@click.option("--role", "term_roles", multiple=True, metavar="TERM=ROLE",
+              help="A term's role (toxic, neutral or friendly) instead of the paper's; repeatable.")
+@click.option("--clusters", type=click.IntRange(min=1), default=20, show_default=True,
+              help="Clusters to slice S_phy within (k-means over --clusters-from).")
+@click.option("--clusters-from", "cluster_column",
+              help="An (N, D) column to cluster by, e.g. an embedding (default: joint position and speed statistics).")
+@click.option("--selections/--no-selections", default=True, show_default=True,
+              help="Write the sensitivity subsets and the S_phy slices as named selections.")
+@scorer_option
+@json_option
+def analyze_calibrate(store: Path, percentile: float, term_roles: tuple[str, ...], clusters: int,
+                      cluster_column: str | None, selections: bool, scorer_name: str, json_: bool) -> None:
+    """Calibrate the physics weights from a scored corpus (paper §4.5) and print them as a block for a spec.
+
+    Each term's boundary is a percentile of it over the clips that passed the hard constraints; the weight is
+    10/boundary for toxic terms and 1/boundary for the others. Also writes, as selections, the sensitivity subsets
+    (calib-<term>-best90: the best 90 % by each term alone) and the §4.4 slices (sphy-slice-00-10 ... 90-100: S_phy
+    deciles within clusters of similar motion), so a tracker can be trained on each."""
+    from limmt.formats.corpus import Corpus
+    from limmt.stages.score.calibrate import calibrate_store
+    from limmt.stages.score.scorer import scorer_roles
+
+    column_roles = scorer_roles(get_registry(), scorer_name)
+    done = calibrate_store(Corpus.open(store, writable=selections), percentile=percentile,
+                           roles=dict(_term_role(r) for r in term_roles), column_roles=column_roles,
+                           selections=selections, clusters=clusters, cluster_column=cluster_column)
+    if json_:
+        print_json(done.to_dict())
+        return
+    result, written = done.calibration, done.selections
+    table = Table(title=f"penalty terms over {result.valid:,} valid clips", title_justify="left")
+    for header in ("term", "unit", "role", "p50", "p90", "p95", "p99", "max", "boundary", "weight", "default"):
+        table.add_column(header, justify="left" if header in ("term", "unit", "role") else "right",
+                         no_wrap=header == "term")
+    for term in result.terms.values():
+        numbers = [term.percentiles["p50"], term.percentiles["p90"], term.percentiles["p95"],
+                   term.percentiles["p99"], term.max, term.boundary, term.weight, term.default_weight]
+        table.add_row(term.name, term.unit, term.role, *("-" if v is None else f"{v:.4g}" for v in numbers))
+    out.print(table)
+    click.echo(result.weights_block())
+    if written:
+        err.print(f"Wrote {len(written)} selections: " + ", ".join(f"{n} ({k})" for n, k in written.items()),
+                  highlight=False)

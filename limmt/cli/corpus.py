@@ -1,0 +1,287 @@
+"""``limmt corpus``: create, inspect and check corpus stores (import, synth, info, ls, validate, show, export)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import click
+from rich.progress import TextColumn
+from rich.table import Table
+
+from limmt.cli.common import (
+    ListingGroup,
+    err,
+    json_option,
+    out,
+    parse_settings,
+    print_json,
+    progress_bar,
+    provenance,
+)
+from limmt.errors import LimmtError
+from limmt.plugins import get_registry
+
+if TYPE_CHECKING:
+    from limmt.formats.corpus import Corpus
+
+
+@click.group(cls=ListingGroup)
+def corpus() -> None:
+    """Create, inspect and check corpus stores."""
+
+
+def _open(store: Path) -> Corpus:
+    from limmt.formats.corpus import Corpus
+
+    return Corpus.open(store)
+
+
+@corpus.command("import")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--out", "store", required=True, type=click.Path(path_type=Path),
+              help="The corpus store to create or append to.")
+@click.option("--format", "format_name", help="Read every file as this format instead of detecting it.")
+@click.option("--robot", "robot_name", default="g1", show_default=True, help="The robot the motions drive.")
+@click.option("--source", help="Dataset label for the clips (default: each file's format name).")
+@click.option("--split", default="train", show_default=True, help="Split label for the clips.")
+@click.option("--strict", is_flag=True, help="Stop at the first bad file and keep nothing of this import.")
+@click.option("--body-model", type=click.Path(path_type=Path, file_okay=False),
+              help="A folder of licensed SMPL/SMPL+H/SMPL-X model files: human clips get each subject's exact "
+                   "rest joints from its betas (default: the built-in mean shape).")
+@json_option
+def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None, robot_name: str,
+                  source: str | None, split: str, strict: bool, body_model: Path | None, json_: bool) -> None:
+    """Import motion files and folders (searched recursively) into a corpus store.
+
+    A file that cannot be read is reported with its reason and skipped; the other files are imported. Motions the
+    store already holds are not added twice, so re-running an interrupted import finishes it. Human motion (AMASS,
+    LaFAN1 BVH, PHUMA SMPL-X) goes into a human store, for `limmt retarget`; one import takes files of one kind.
+    """
+    from limmt.formats.importer import import_files
+    from limmt.robot.spec import load_robot
+
+    with progress_bar("[bold]Importing", tail=(TextColumn("{task.description}"),)) as progress:
+        task = progress.add_task("", total=None)
+
+        def advance(path: Path, done: int, total: int) -> None:
+            progress.update(task, completed=done, total=total, description=path.name)
+
+        report = import_files(
+            paths, store, formats=get_registry().objects("formats"), robot=load_robot(robot_name),
+            format_name=format_name, source=source, split=split, strict=strict, body_model=body_model,
+            on_file=advance, provenance=provenance(),
+        )
+    if json_:
+        print_json(report.to_json())
+    else:
+        err.print(f"Imported {report.clips_added} clips ({report.frames_added} frames) from {report.files} files "
+                  f"into {store}" + (f"; {report.clips_skipped} already there" if report.clips_skipped else "")
+                  + (f"; ignored {report.ignored} files no format reads" if report.ignored else ""))
+        for path, reason in report.failures:
+            err.print(f"[red]failed[/red] {path}: {reason}", highlight=False)
+        if report.failures:
+            err.print(f"{len(report.failures)} files failed.")
+    if report.failures:
+        sys.exit(1)
+
+
+@corpus.command("synth")
+@click.option("--clips", type=click.IntRange(min=1), required=True, help="How many clips to make.")
+@click.option("--seed", type=int, required=True, help="Seed: the same seed gives the same clips.")
+@click.option("--out", "store", required=True, type=click.Path(path_type=Path), help="The corpus store to create.")
+@click.option("--fps", type=click.FloatRange(min=1.0), default=30.0, show_default=True, help="Frame rate.")
+@click.option("--artifact-share", type=click.FloatRange(0.0, 1.0), default=0.3, show_default=True,
+              help="Share of clips with one labelled artifact.")
+def corpus_synth(clips: int, seed: int, store: Path, fps: float, artifact_share: float) -> None:
+    """Create a store of synthetic G1 clips (standing, squats, steps, walks, turns, jumps, dances), a share of them
+    with one labelled artifact each, in the columns labels/artifact, labels/artifact_magnitude and labels/behaviour."""
+    from limmt.formats.synthetic import write_corpus
+
+    with progress_bar("[bold]Synthesizing") as progress:
+        task = progress.add_task("", total=clips)
+        written = write_corpus(store, clips, seed, fps=fps, artifact_share=artifact_share, provenance=provenance(),
+                               on_clip=lambda done: progress.update(task, completed=done))
+    err.print(f"Wrote {written.n_clips} synthetic clips ({written.n_frames} frames) to {store}", highlight=False)
+
+
+@corpus.command("info")
+@click.argument("store", type=click.Path(path_type=Path))
+@json_option
+def corpus_info(store: Path, json_: bool) -> None:
+    """Summarise a corpus: clips, frames, duration, frame rates, sources, columns and selections."""
+    from limmt.formats.metadata import read_root_attrs, summarize
+
+    summary = summarize(store, read_root_attrs(store))
+    if json_:
+        print_json(summary)
+        return
+    table = Table(show_header=False, box=None)
+    table.add_row("store", summary["path"])
+    subject = (f"{summary['skeleton']['name']} skeleton, {summary['skeleton']['joints']} joints"
+               if summary["kind"] == "human" else summary["robot"])
+    table.add_row("format", f"limmt corpus {summary['format_version']} ({summary['kind']}: {subject})")
+    table.add_row("clips", f"{summary['clips']:,}")
+    table.add_row("frames", f"{summary['frames']:,}")
+    table.add_row("duration", f"{summary['duration_s'] / 3600:.2f} h ({summary['duration_s']:.1f} s)")
+    table.add_row("fps", ", ".join(f"{fps} ({n} clips)" for fps, n in summary["fps"].items()) or "-")
+    table.add_row("sources", ", ".join(f"{s} ({n})" for s, n in summary["sources"].items()) or "-")
+    table.add_row("columns", "\n".join(f"{c['path']} {tuple(c['shape'])} {c['dtype']}"
+                                       for c in summary["columns"]) or "-")
+    table.add_row("selections", "\n".join(f"{s['name']} ({s['size']} clips)" for s in summary["selections"]) or "-")
+    out.print(table)
+
+
+@corpus.command("ls")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--limit", type=click.IntRange(min=0), help="Show at most this many clips.")
+@json_option
+def corpus_ls(store: Path, limit: int | None, json_: bool) -> None:
+    """List clips, one row each, with every per-clip scalar column in the store."""
+    opened = _open(store)
+    fields = opened.scalar_columns(limit)
+    count = len(fields["clip_id"])
+    listed = {name: values.tolist() for name, values in fields.items()}
+    rows = [dict(zip(listed, values)) for values in zip(*listed.values())]
+    if json_:
+        print_json(rows)
+        return
+    table = Table(*fields)
+    for row in rows:
+        table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row.values()))
+    out.print(table)
+    if count < opened.n_clips:
+        err.print(f"{count} of {opened.n_clips} clips shown")
+
+
+@corpus.command("validate")
+@click.argument("store", type=click.Path(path_type=Path))
+@json_option
+def corpus_validate(store: Path, json_: bool) -> None:
+    """Check a store: clip table against frames, finite values, unit quaternions, joint count (a robot's, or a human
+    skeleton's). Exit 1 on problems."""
+    from limmt.formats.validate import validate_corpus
+
+    opened = _open(store)
+    problems = validate_corpus(opened)
+    if json_:
+        print_json({"store": str(store), "ok": not problems, "problems": problems})
+    elif problems:
+        err.print(f"{store}: {len(problems)} problems", highlight=False)
+        for problem in problems:
+            click.echo(f"  {problem}")
+    else:
+        err.print(f"{store}: sound ({opened.n_clips} clips, {opened.n_frames} frames)", highlight=False)
+    if problems:
+        sys.exit(1)
+
+
+@corpus.command("show")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.argument("clip")
+@click.option("--out", "out_file", required=True, type=click.Path(path_type=Path, dir_okay=False),
+              help="The picture to write: .png for a contact sheet, .gif or .mp4 for a video.")
+@click.option("--width", type=click.IntRange(min=1), help="Frame width in pixels [default: 320 a sheet, 640 a video].")
+@click.option("--height", type=click.IntRange(min=1),
+              help="Frame height in pixels [default: 320 a sheet, 480 a video].")
+@click.option("--frames", type=click.IntRange(min=1), default=8, show_default=True,
+              help="Frames in a contact sheet, evenly spaced, first and last included.")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True),
+              help="Video frame rate [default: 30 for .mp4, 15 for .gif; at most the clip's].")
+@click.option("--beside", "robot_store", type=click.Path(path_type=Path),
+              help="A robot store: draw the human clip above the robot clip of the same name and file from it (PNG).")
+def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, height: int | None, frames: int,
+                fps: float | None, robot_store: Path | None) -> None:
+    """Render clip CLIP (an index, clip_id or name) of a store as a contact sheet or a video.
+
+    The camera follows the pelvis. Rendering is offscreen with MuJoCo's OpenGL backend from MUJOCO_GL (egl when
+    unset; osmesa for pure software rendering). A human store's clip is drawn as stick figures (PNG only); with
+    --beside, above its retargeted robot clip at the same times.
+    """
+    from limmt.report import render
+    suffix = out_file.suffix.lower()
+    if suffix not in (".png", *render.VIDEO_SUFFIXES):
+        raise LimmtError(f"{out_file}: cannot tell what to write from suffix {suffix or '(none)'!r}; choose one of: "
+                         f".png (contact sheet), {', '.join(render.VIDEO_SUFFIXES)} (video)")
+    opened = _open(store)
+    index = opened.index_of(clip)
+    if opened.kind == "human":
+        _show_human(opened, index, out_file, robot_store, frames=frames, width=width or 320, height=height or 320)
+        return
+    if robot_store is not None:
+        raise LimmtError(f"--beside draws a human clip above its robot clip, but {store} holds robot clips; give the "
+                         f"human store as STORE and the robot store as --beside")
+    motion = opened.read_clip(index)
+    if suffix == ".png":
+        render.contact_sheet(motion, out_file, frames=frames, width=width or 320, height=height or 320,
+                             robot=opened.robot_name)
+        err.print(f"Wrote a contact sheet of clip {index} ({motion.name}) to {out_file}", highlight=False)
+        return
+    with progress_bar("[bold]Rendering") as progress:
+        task = progress.add_task("", total=None)
+        count = render.write_video(motion, out_file, fps=fps, width=width or 640, height=height or 480,
+                                   robot=opened.robot_name,
+                                   progress=lambda done, total: progress.update(task, completed=done, total=total))
+    err.print(f"Wrote {count} frames of clip {index} ({motion.name}) to {out_file}", highlight=False)
+
+
+def _show_human(human: Corpus, index: int, out_file: Path, robot_store: Path | None, *, frames: int, width: int,
+                height: int) -> None:
+    """``corpus show`` of clip ``index`` of a human store: its stick-figure sheet, or with ``robot_store`` the
+    sheet above the robot clip with the same name and file."""
+    from limmt.report import render
+    if out_file.suffix.lower() != ".png":
+        # A stick-figure video would be drawn by matplotlib at a few frames a second: minutes for one clip.
+        raise LimmtError(f"{out_file}: {human.path} holds human motion, drawn as a .png contact sheet only; "
+                         f"retarget it with `limmt retarget` for a video of the robot")
+    motion = human.read_human(index)
+    if robot_store is None:
+        render.human_sheet(motion, out_file, frames=frames, width=width, height=height)
+        err.print(f"Wrote a contact sheet of human clip {index} ({motion.name}) to {out_file}", highlight=False)
+        return
+    robots = _open(robot_store)
+    if robots.kind != "robot":
+        raise LimmtError(f"--beside {robot_store} holds human motion; give the robot store `limmt retarget` wrote")
+    hit = robots.find_clip(motion.name, motion.file)
+    if hit is None:
+        raise LimmtError(f"{robot_store} has no robot clip named {motion.name!r} from file {motion.file!r} (human clip "
+                         f"{index} of {human.path}); retarget it with `limmt retarget`")
+    render.side_by_side(motion, robots.read_clip(hit), out_file, frames=frames, width=width, height=height,
+                        robot=robots.robot_name)
+    err.print(f"Wrote human clip {index} ({motion.name}) above robot clip {hit} of {robot_store} to {out_file}",
+              highlight=False)
+
+
+@corpus.command("export")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--format", "format_name", required=True, help="The format to write (`limmt plugins` lists them).")
+@click.option("--selection", help="A stored selection to export [default: every clip Stage I kept; every clip of an "
+                                  "unscored store].")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True),
+              help="Resample to this rate [default: the format's (50 beyondmimic_npz, 30 unitree_csv), else each "
+                   "clip's own].")
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path, file_okay=False),
+              help="The folder to write; an earlier export there is replaced once the new one is complete.")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="A write option of the format, e.g. --set layout=beyondmimic for beyondmimic_npz; repeatable.")
+@json_option
+def corpus_export(store: Path, format_name: str, selection: str | None, fps: float | None, out_dir: Path,
+                  settings: tuple[str, ...], json_: bool) -> None:
+    """Export clips of a store as the files a tracker reads: one file per clip, export.json (format, quaternion
+    order, joint and body names, one entry per clip), and motions.yaml (TWIST2's library index) for gmr_pkl."""
+    from limmt.stages.export import export_clips
+    from limmt.stages.score.scorer import scorer_roles
+
+    registry = get_registry()
+    options: dict[str, Any] = {**({} if fps is None else {"fps": fps}), **parse_settings(settings)}
+    with progress_bar("[bold]Exporting") as progress:
+        task = progress.add_task("", total=None)
+        # "Stage I kept" is the default scorer's keep column: this command has no --scorer.
+        run = export_clips(_open(store), format_name, out_dir, selection=selection,
+                           keep=scorer_roles(registry)["keep"], options=options, registry=registry,
+                           on_progress=lambda done, total: progress.update(task, completed=done, total=total))
+    if json_:
+        print_json(run.to_json())
+    else:
+        err.print(f"Exported {run.clips} clips as {run.format} to {run.out} in {run.seconds:.1f} s", highlight=False)

@@ -1,0 +1,64 @@
+"""``limmt embed``: Stage II over a scored corpus, training the embedder on the clips Stage I kept."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+from rich.progress import TextColumn
+from rich.table import Table
+
+from limmt.cli.common import err, figure, json_option, out, print_json, progress_bar, scorer_option
+from limmt.plugins import get_registry
+
+
+@click.command("embed")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--config", "config_file", type=click.Path(path_type=Path),
+              help="A YAML file with an 'embed:' block (a spec will do); default: pae with the paper's settings.")
+@click.option("--checkpoint", "model", type=click.Path(path_type=Path),
+              help="The model file to reuse, or to write after training (default: beside the store).")
+@click.option("--retrain", is_flag=True, help="Train even when the model file exists, and overwrite it.")
+@scorer_option
+@json_option
+def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bool, scorer_name: str,
+          json_: bool) -> None:
+    """Embed every clip of a scored corpus (Stage II) into embeddings/<embedder>, training the model on the clips
+    Stage I kept, or reusing a saved one.
+
+    Prints how many clips were embedded and trained on, the training's final loss and the embedding's statistics."""
+    from limmt.formats.corpus import Corpus
+    from limmt.pipeline.spec import load_stage
+    from limmt.stages.embed.embedder import make_embedder
+    from limmt.stages.embed.run import embed_corpus, embed_summary
+    from limmt.stages.score.scorer import scorer_roles
+
+    registry = get_registry()
+    roles = scorer_roles(registry, scorer_name)  # an unknown scorer fails before the store is opened for writing
+    corpus = Corpus.open(store, writable=True)
+    embedder = make_embedder(registry, load_stage(config_file, "embed") if config_file else None, corpus.robot)
+    with progress_bar("[bold]{task.description}", TextColumn("{task.fields[loss]}")) as progress:
+        task = progress.add_task(f"Training ({embedder.name})", total=None, loss="")
+
+        def fitting(stage: str, done: int, total: int, loss: float | None) -> None:
+            progress.update(task, description=f"Training ({embedder.name}): {stage}", completed=done, total=total,
+                            loss="" if loss is None else f"loss {loss:.4g}")
+
+        def embedding(done: int, total: int) -> None:
+            progress.update(task, description=f"Embedding ({embedder.name})", completed=done, total=total, loss="")
+
+        run = embed_corpus(corpus, embedder, roles, model=model, retrain=retrain, on_fit_progress=fitting,
+                           on_embed_progress=embedding)
+    summary = embed_summary(corpus, run)
+    if json_:
+        print_json(summary)
+        return
+    action = "trained on" if run.trained else "loaded (trained on"
+    err.print(f"Embedded {run.clips:,} clips into {run.column} in {run.embed_seconds:.1f} s; model {action} "
+              f"{run.trained_on:,} kept clips{'' if run.trained else ')'} in {run.fit_seconds:.1f} s: {run.model}",
+              highlight=False)
+    table = Table(show_header=False, box=None)
+    for label, value in {**run.fit, **summary["embedding"]}.items():
+        table.add_row(label.replace("_", " "), figure(value))
+    out.print(table)
+

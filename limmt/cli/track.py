@@ -1,0 +1,78 @@
+"""``limmt track``: train a tracker on clips of a store and evaluate it, with SR, MPJPE and MPKPE."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.table import Table
+
+from limmt.cli.common import err, json_option, out, parse_settings, print_json
+from limmt.plugins import get_registry
+
+
+@click.command("track")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--tracker", "tracker_name", required=True, help="The tracker (`limmt plugins` lists them).")
+@click.option("--selection", help="Train on this stored selection [default: every clip Stage I kept; every clip of an "
+                                  "unscored store].")
+@click.option("--test", metavar="SEL|STORE", help="Evaluate on this selection of STORE, or on the kept clips of "
+                                                  "another store [default: the training clips].")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="A tracker setting, the value read as YAML, e.g. --set format=beyondmimic_npz; repeatable.")
+@click.option("--seed", type=int, help="The tracker's seed setting [default: 0, for a tracker that has one].")
+@click.option("--rule", default="phc", show_default=True,
+              help="The termination rule that decides failure: phc, beyondmimic or twist2 (see "
+                   "limmt.stages.track.metrics).")
+@click.option("--workdir", type=click.Path(path_type=Path, file_okay=False),
+              help="Where the tracker trains and evaluates (WORKDIR/seed-N/train, WORKDIR/seed-N/evaluate) and the "
+                   "results go (WORKDIR/metrics.json) [default: STORE.track/TRACKER].")
+@json_option
+def track(store: Path, tracker_name: str, selection: str | None, test: str | None, settings: tuple[str, ...],
+          seed: int | None, rule: str, workdir: Path | None, json_: bool) -> None:
+    """Train a tracker on clips of STORE and evaluate it on test clips: per clip the frames tracked and whether it
+    failed, and over the clips SR, MPJPE (rad) and MPKPE (mm). A tracker that does not learn is a feasibility probe,
+    and its figures are labelled so."""
+    from limmt.stages.score.scorer import scorer_roles
+    from limmt.stages.track.run import prepare_track
+
+    registry = get_registry()
+    # "Stage I kept" is the default scorer's keep column: this command has no --scorer.
+    job = prepare_track(registry, store, tracker_name, parse_settings(settings), keep=scorer_roles(registry)["keep"],
+                        selection=selection, test=test, seed=seed, rule=rule, workdir=workdir)
+    err.print(f"Tracking with {tracker_name}: training on {len(job.train)} clips ({job.train_by}), evaluating on "
+              f"{len(job.test)} clips ({job.test_by}), in {job.workdir}", highlight=False)
+    run = job.run()
+    report = json.loads(run.results.read_text())  # what the results file holds, errors over no frames as null
+    if json_:
+        print_json(report)
+    else:
+        _print_tracking(report)
+
+
+def _print_tracking(report: dict[str, Any]) -> None:
+    """The per-clip table and the aggregate of ``limmt track``'s results (one seed)."""
+    def figure(value: float | None, digits: int) -> str:
+        return "-" if value is None else f"{value:.{digits}f}"  # None: no frame to average (e.g. none succeeded)
+
+    (seed,) = report["seeds"]
+    table = Table(title=f"{report['tracker']} on {report['test_clips']} test clips", title_justify="left")
+    for header in ("clip", "frames", "tracked", "failed", "MPJPE rad", "MPKPE mm", "MPKPE local mm"):
+        table.add_column(header, justify="left" if header == "clip" else "right")
+    for row in seed["clips"]:
+        failed = f"at {row['failure_frame']}" if row["failed"] else "no"
+        table.add_row(row["clip"], str(row["frames"]), str(row["tracked"]), failed, figure(row["mpjpe"], 4),
+                      figure(row["mpkpe_global"], 1), figure(row["mpkpe_local"], 1))
+    out.print(table)
+    total = seed["aggregate"]
+    out.print(f"SR {total['success_rate']:.3f} ({total['successes']}/{total['clips']}; termination rule "
+              f"{report['rule']}, threshold {report['threshold_m']:g} m)", highlight=False)
+    for over in ("success", "all"):
+        out.print(f"over {'successful' if over == 'success' else 'all'} rollouts: MPJPE "
+                  f"{figure(total[f'mpjpe_{over}'], 4)} rad, MPKPE {figure(total[f'mpkpe_global_{over}'], 1)} mm "
+                  f"(root-relative {figure(total[f'mpkpe_local_{over}'], 1)} mm)", highlight=False)
+    if not report["learns"]:
+        out.print(f"{report['tracker']} does not learn: these figures are a feasibility probe, not a tracking "
+                  f"policy's performance.", highlight=False)

@@ -1,0 +1,186 @@
+"""The ``physics`` scorer (paper §3.1): hard constraints, then ``S_phy = 100 − Σ w_i·L_i`` over the registered
+penalty terms, kept when valid and ``S_phy ≥ threshold``.
+
+Columns: ``scores/physics/<term>`` for every registered term (in the term's unit), ``scores/physics/s_phy``
+(role ``score``), ``scores/physics/valid`` (passed the hard constraints; role ``valid``), ``scores/physics/keep``
+(valid and S_phy ≥ threshold; role ``keep``) and ``scores/physics/reason`` (why a clip was dropped, empty when kept;
+role ``reason``).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from limmt.errors import UnknownChoiceError
+from limmt.formats.clip import Clip
+from limmt.plugins import get_registry
+from limmt.plugins.registry import Registry
+from limmt.robot.spec import RobotSpec
+from limmt.stages.score.penalty import PenaltyTerm
+from limmt.stages.score.scorer import Scorer
+from limmt.stages.score.terms import VelocityViolation
+
+if TYPE_CHECKING:
+    from limmt.robot.replay import Replayer
+
+COLUMN_PREFIX = "scores/physics/"
+FAILED = "error:"
+"""How the reason of a clip whose scoring raised begins."""
+
+
+def registered_terms(registry: Registry | None = None) -> dict[str, type[PenaltyTerm]]:
+    """The penalty terms of ``registry`` (default: the process-wide one), by name."""
+    return {component.name: component.obj for component in (registry or get_registry()).components("penalties")}
+
+
+class PhysicsConfig(BaseModel):
+    """Settings of the physics scorer; every default is the paper's."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    threshold: float = Field(90.0, description="keep clips with S_phy at or above this")
+    min_duration_s: float = Field(0.5, ge=0, description="s: shorter clips are invalid")
+    velocity_margin: float = Field(0.05, ge=0, description="rad/s: a larger velocity violation makes a clip invalid")
+    terms: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, validate_default=True,
+        description="per penalty term, its settings (weight and the term's own); terms not given keep their "
+                    "defaults. Filled in with every registered term's full settings.")
+
+    _term_classes: dict[str, type[PenaltyTerm]] = PrivateAttr(default_factory=dict)
+
+    @field_validator("terms")
+    @classmethod
+    def _resolve_terms(cls, value: dict[str, dict[str, Any]], info: ValidationInfo) -> dict[str, dict[str, Any]]:
+        known = registered_terms((info.context or {}).get("registry"))
+        for name in value:
+            if name not in known:
+                raise _settings_error(str(UnknownChoiceError("penalty term", name, list(known))))
+        resolved = {}
+        for name, term in known.items():
+            try:
+                resolved[name] = term.Config.model_validate(value.get(name, {})).model_dump(mode="json")
+            except ValidationError as error:
+                problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or name}: {e['msg']}" for e in error.errors())
+                raise _settings_error(f"term {name!r}: {problems}") from None
+        return resolved
+
+    @model_validator(mode="after")
+    def _remember_classes(self, info: ValidationInfo) -> PhysicsConfig:
+        # The term classes of the registry the config was validated against, so the scorer weighs those.
+        known = registered_terms((info.context or {}).get("registry"))
+        self._term_classes = {name: known[name] for name in self.terms}
+        return self
+
+
+def _settings_error(message: str) -> PydanticCustomError:
+    # A custom error carries the message as it is (a ValueError gets "Value error, " put in front); passed as context,
+    # since pydantic would read braces in the message as placeholders.
+    return PydanticCustomError("term_settings", "{message}", {"message": message})
+
+
+class PhysicsScorer(Scorer):
+    """Physical feasibility from a kinematic MuJoCo replay: six weighted penalty terms and two hard constraints."""
+
+    name = "physics"
+    version = "1"
+    description = "physical feasibility S_phy from a MuJoCo replay (paper §3.1)"
+    Config = PhysicsConfig
+    roles = {"keep": COLUMN_PREFIX + "keep", "valid": COLUMN_PREFIX + "valid", "score": COLUMN_PREFIX + "s_phy",
+             "reason": COLUMN_PREFIX + "reason"}
+
+    def __init__(self, config: PhysicsConfig | None = None, robot: RobotSpec | str = "g1") -> None:
+        super().__init__(config, robot)
+        known = self.config._term_classes or registered_terms()
+        self.terms = [known[name](known[name].Config.model_validate(options))
+                      for name, options in self.config.terms.items()]
+        self._velocity = VelocityViolation()
+        self._replayer: Replayer | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The compiled model stays behind; each worker builds its own on first use.
+        return {**self.__dict__, "_replayer": None}
+
+    @property
+    def replayer(self) -> Replayer:
+        if self._replayer is None:
+            from limmt.robot.replay import Replayer  # MuJoCo loads when a clip is scored, not when plugins load
+
+            self._replayer = Replayer(self.robot)
+        return self._replayer
+
+    def columns(self) -> dict[str, type]:
+        terms = {COLUMN_PREFIX + term.name: float for term in self.terms}
+        return {**terms, COLUMN_PREFIX + "s_phy": float, COLUMN_PREFIX + "valid": bool, COLUMN_PREFIX + "keep": bool,
+                COLUMN_PREFIX + "reason": str}
+
+    def score(self, clip: Clip) -> dict[str, Any]:
+        config = self.config
+        replay = self.replayer.replay(clip.qpos, clip.fps)
+        values = {term.name: term(replay, self.robot) for term in self.terms}
+        losses = {term.name: term.weight * values[term.name] for term in self.terms}
+        s_phy = 100.0 - sum(losses.values())
+        problems = []
+        duration = clip.length / clip.fps
+        if duration < config.min_duration_s:
+            problems.append(f"too short: {duration:.2f} s < {config.min_duration_s:g} s")
+        velocity = values["velocity"] if "velocity" in values else self._velocity(replay, self.robot)
+        if velocity > config.velocity_margin:
+            problems.append(f"velocity violation {velocity:.3f} rad/s > {config.velocity_margin:g} rad/s")
+        valid = not problems
+        if valid and s_phy < config.threshold:
+            worst = sorted((loss, name) for name, loss in losses.items() if loss > 0)[::-1][:3]
+            costs = ", ".join(f"{name} {values[name]:.3g} (-{loss:.1f})" for loss, name in worst)
+            problems.append(f"S_phy {s_phy:.1f} < {config.threshold:g}: {costs}")
+        row: dict[str, Any] = {COLUMN_PREFIX + name: value for name, value in values.items()}
+        row.update({
+            COLUMN_PREFIX + "s_phy": s_phy,
+            COLUMN_PREFIX + "valid": valid,
+            COLUMN_PREFIX + "keep": valid and s_phy >= config.threshold,
+            COLUMN_PREFIX + "reason": "; ".join(problems),
+        })
+        return row
+
+    def failure(self, message: str) -> dict[str, Any]:
+        return super().failure(f"{FAILED} {message}")
+
+    def summary(self, values: dict[str, np.ndarray], names: np.ndarray, worst: int = 10) -> dict[str, Any]:
+        """Kept and dropped counts (``invalid``: failed a hard constraint; ``failed``: scoring raised), per-term
+        percentiles, ``mean_loss`` (S_phy points), ``decisive`` (clips below the threshold whose largest loss it is)
+        and ``limit`` (the value past which the term makes a clip invalid, None for most), and the dropped clips with
+        the lowest S_phy (failures first)."""
+        keep, valid = values[COLUMN_PREFIX + "keep"], values[COLUMN_PREFIX + "valid"]
+        s_phy, reason = values[COLUMN_PREFIX + "s_phy"], values[COLUMN_PREFIX + "reason"]
+        failed = np.array([text.startswith(FAILED) for text in reason.tolist()], dtype=bool)
+        counts = {"clips": int(names.size), "kept": int(keep.sum()), "dropped": int((~keep).sum()),
+                  "invalid": int((~valid & ~failed).sum()), "below_threshold": int((valid & ~keep).sum()),
+                  "failed": int(failed.sum())}
+        losses = np.stack([term.weight * values[COLUMN_PREFIX + term.name] for term in self.terms])  # (terms, N)
+        dropped = valid & ~keep  # the clips S_phy dropped; an invalid one was dropped by a hard constraint
+        decisive = np.bincount(np.nan_to_num(losses[:, dropped], nan=-1.0).argmax(axis=0), minlength=len(self.terms))
+        terms = []
+        for row, term in enumerate(self.terms):
+            value = values[COLUMN_PREFIX + term.name][~failed]
+            p50, p90, p99 = np.percentile(value, [50, 90, 99]) if value.size else (np.nan,) * 3
+            terms.append({"term": term.name, "unit": term.unit, "column": COLUMN_PREFIX + term.name,
+                          "weight": term.weight, "p50": float(p50),
+                          "p90": float(p90), "p99": float(p99), "max": float(value.max()) if value.size else np.nan,
+                          "mean_loss": float(np.nanmean(losses[row])) if names.size else np.nan,
+                          "decisive": int(decisive[row]) if dropped.any() else 0,
+                          "limit": self.config.velocity_margin if term.name == "velocity" else None})
+        dropped_clips = np.flatnonzero(~keep)  # failures first, then the lowest S_phy
+        order = dropped_clips[np.argsort(np.where(failed, -np.inf, s_phy)[dropped_clips], kind="stable")]
+        rows = [{"clip": str(names[i]), "s_phy": float(s_phy[i]), "reason": str(reason[i])} for i in order[:worst]]
+        return {"counts": counts, "terms": terms, "worst": rows, "threshold": self.config.threshold}

@@ -1,0 +1,302 @@
+"""The sampler interface (Stage III): choose a subset of the candidate clips from their embeddings, complexity and
+score.
+
+Candidates are the clips Stage I kept (the scorer's ``keep`` column), or, for the ablation without the filter, every
+valid clip (its ``valid`` column; every clip when it has none). A sampler declares what it ``uses`` of the
+embedding, the complexity (computed here, see :mod:`limmt.stages.select.complexity`) and the scorer's ``score``, and
+gets only those. How many to choose is ``count``, or ``ratio`` of the candidates, or ``ratio: auto`` (Adaptive Ratio
+Selection, :mod:`limmt.stages.select.ars`). A plugin registers a ``Sampler`` subclass from a ``register_samplers``
+hook; :func:`select_clips` runs it and writes ``selections/<name>``, and :func:`selection_summary` compares the
+chosen clips with the candidates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from collections import Counter
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from limmt.errors import LimmtError, PluginError
+from limmt.formats.producer import Producer
+from limmt.plugins.registry import Registry
+from limmt.stages.select.ars import AdaptiveRatio, adaptive_ratio
+from limmt.stages.select.complexity import COMPLEXITY_COLUMN, DEFAULT_ACCELERATION_WEIGHT, corpus_complexity
+
+if TYPE_CHECKING:  # the store is only handed in; importing Zarr would slow down reading a spec
+    from limmt.formats.corpus import Corpus
+
+DEFAULT_RATIO = 0.1
+INPUTS = ("embedding", "complexity", "score")
+"""What a sampler can use of a candidate."""
+SUMMARY_PERCENTILES = {"p10": 10, "p50": 50, "p90": 90}
+"""The percentiles of complexity and score that :func:`selection_summary` gives of the chosen clips and of the
+candidates."""
+
+
+class SamplerConfig(BaseModel):
+    """Settings every sampler has."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    embedding: str | None = Field(None, description="the embedder whose column embeddings/<embedding> to use "
+                                                     "(default: the spec's embedder; on the command line, the "
+                                                     "store's only embedding)")
+    ratio: float | Literal["auto"] | None = Field(
+        None, description="share of the candidates to choose (0-1], or auto (Adaptive Ratio Selection); default 0.1 "
+                          "when count is not given either")
+    count: int | None = Field(None, ge=1, description="how many clips to choose, instead of a ratio")
+    physics_filter: bool = Field(True, description="choose among the clips Stage I kept; false (an ablation): among "
+                                                   "every valid clip")
+    complexity_lambda: float = Field(DEFAULT_ACCELERATION_WEIGHT, ge=0,
+                                     description="s²: weight λ of ‖q̈‖² in the complexity mean_t(‖q̇‖² + λ‖q̈‖²)")
+    standardize: bool = Field(True, description="give every embedding dimension unit variance over the candidates "
+                                                "first (PAE amplitudes are in latent units, frequencies in Hz)")
+    ars_c: float = Field(0.5, gt=0, description="c of ratio: auto, r* = c·EDR²")
+    ars_variance: float = Field(0.95, gt=0, le=1, description="variance share whose components make d_eff")
+
+    @model_validator(mode="after")
+    def _one_size(self) -> SamplerConfig:
+        if self.ratio is not None and self.count is not None:
+            raise ValueError("give ratio or count, not both")
+        if isinstance(self.ratio, float) and not 0 < self.ratio <= 1:
+            raise ValueError(f"ratio must lie in (0, 1] or be auto, got {self.ratio:g}")
+        return self
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """What a sampler chooses from: n clips, with what it ``uses`` of them (None for the rest).
+
+    Attributes:
+        clips: (n,) sorted clip indices into the store.
+        embeddings: (n, D) float64, standardised when the config says so.
+        complexity: (n,) float64 motion complexity, rad²/s².
+        score: (n,) float64, the scorer's ``score`` column (S_phy for physics), larger is better.
+    """
+
+    clips: np.ndarray
+    embeddings: np.ndarray | None = None
+    complexity: np.ndarray | None = None
+    score: np.ndarray | None = None
+
+
+class Sampler(ABC):
+    """Chooses clips. Subclasses set ``name``, ``version``, ``description`` and a ``Config`` subclassing
+    ``SamplerConfig``."""
+
+    name: ClassVar[str]
+    version: ClassVar[str] = "1"
+    description: ClassVar[str] = ""
+    Config: ClassVar[type[SamplerConfig]] = SamplerConfig
+    sized: ClassVar[bool] = True
+    """False for a sampler that takes every candidate whatever the ratio (``all``)."""
+    uses: ClassVar[frozenset[str]] = frozenset({"embedding", "complexity"})
+    """What :meth:`choose` reads of the candidates (of ``INPUTS``); the rest are not computed and stay None."""
+
+    @classmethod
+    def check_contract(cls) -> None:
+        """Called when the sampler is registered: ``uses`` names only known inputs."""
+        unknown = set(cls.uses) - set(INPUTS)
+        if unknown:
+            raise PluginError(f"sampler {cls.name!r} uses unknown inputs {sorted(unknown)}; the inputs are: "
+                              f"{', '.join(INPUTS)}")
+
+    def needs(self) -> frozenset[str]:
+        """What this sampler, with its config, needs computed (see :func:`inputs_needed`)."""
+        return inputs_needed(type(self), self.config)
+
+    def __init__(self, config: SamplerConfig | None = None) -> None:
+        self.config = config if config is not None else self.Config()
+
+    @abstractmethod
+    def choose(self, candidates: Candidates, count: int) -> np.ndarray:
+        """``count`` distinct positions into the candidates (any order)."""
+
+
+def inputs_needed(sampler: type, config: BaseModel) -> frozenset[str]:
+    """What a sampler class with ``config`` needs computed: its ``uses`` (all inputs for a class that declares none),
+    and the embedding when ``ratio: auto`` sizes the selection (ARS reads it)."""
+    uses = frozenset(getattr(sampler, "uses", INPUTS))
+    return uses | ({"embedding"} if getattr(config, "ratio", None) == "auto" else frozenset())
+
+
+def make_sampler(registry: Registry, settings: BaseModel | dict[str, Any] | None = None) -> Sampler:
+    """The sampler of ``registry`` a spec's ``select`` entry names, with its settings (default: ``wfps``)."""
+    return registry.build("samplers", settings, "wfps")
+
+
+def _column(corpus: Corpus, path: str, hint: str) -> np.ndarray:
+    if path not in {info.path for info in corpus.columns()}:
+        raise LimmtError(f"{corpus.path} has no {path} column; {hint}")
+    values = corpus.read_column(path)
+    if values.shape[0] != corpus.n_clips:
+        raise LimmtError(f"{corpus.path}: {path} covers {values.shape[0]} of {corpus.n_clips} clips; {hint}")
+    return values
+
+
+def embeddings_in(corpus: Corpus) -> list[str]:
+    """The names of the embeddings the store holds (``embeddings/<name>`` columns)."""
+    return [info.path.removeprefix("embeddings/") for info in corpus.columns() if info.path.startswith("embeddings/")]
+
+
+def embedding_name(corpus: Corpus, config: SamplerConfig) -> str:
+    """The embedding ``config`` names, or else the store's only one; an error listing them when it has several."""
+    if config.embedding is not None:
+        return config.embedding
+    held = embeddings_in(corpus)
+    if len(held) == 1:
+        return held[0]
+    if not held:
+        raise LimmtError(f"{corpus.path} holds no embedding; run `limmt embed {corpus.path}` first")
+    raise LimmtError(f"{corpus.path} holds several embeddings; choose one of: {', '.join(held)} (--embedding)")
+
+
+def candidate_mask_column(roles: dict[str, str], config: SamplerConfig) -> str | None:
+    """The column whose true rows are the candidates: the scorer's ``keep``, or without the filter its ``valid``
+    (None: every clip, for a scorer without one)."""
+    return roles["keep"] if config.physics_filter else roles.get("valid")
+
+
+def candidates_of(corpus: Corpus, config: SamplerConfig, roles: dict[str, str],
+                  needs: frozenset[str] = frozenset(INPUTS), *, cache: bool = False) -> Candidates:
+    """The candidates ``config`` asks for, with what ``needs`` names of them, reading the scorer's results through
+    its column ``roles``; errors that say what to run when an input is missing. With ``cache`` (a writable store),
+    computed complexity is stored for the next sampler."""
+    score = f"run `limmt score {corpus.path}` first"
+    mask_column = candidate_mask_column(roles, config)
+    clips = (np.flatnonzero(_column(corpus, mask_column, score)) if mask_column is not None
+             else np.arange(corpus.n_clips))
+    if not clips.size:
+        raise LimmtError(f"{corpus.path}: no clip is a candidate ({'kept' if config.physics_filter else 'valid'})")
+    embeddings = complexity = scores = None
+    if "embedding" in needs:
+        name = embedding_name(corpus, config)
+        held = embeddings_in(corpus)
+        embed_hint = (f"choose one of the embeddings there: {', '.join(held)}" if held
+                      else f"run `limmt embed {corpus.path}` first")
+        embeddings = _column(corpus, f"embeddings/{name}", embed_hint)[clips].astype(np.float64)
+        bad = np.flatnonzero(~np.isfinite(embeddings).all(axis=1))
+        if bad.size:
+            names = ", ".join(corpus.clip_column("name")[clips[bad[:5]]].tolist())
+            raise LimmtError(f"embeddings/{name} has non-finite rows for {bad.size} candidates ({names}); "
+                             f"run `limmt embed {corpus.path} --retrain`")
+        if config.standardize:
+            spread = embeddings.std(axis=0)
+            embeddings = (embeddings - embeddings.mean(axis=0)) / np.where(spread > 1e-12, spread, 1.0)
+    if "complexity" in needs:
+        complexity = corpus_complexity(corpus, config.complexity_lambda, cache=cache)[clips]
+    if "score" in needs:
+        if "score" not in roles:
+            raise LimmtError(f"the sampler ranks by the scorer's score, but the scorer declares no 'score' column "
+                             f"(its roles: {', '.join(roles)})")
+        scores = _column(corpus, roles["score"], score)[clips].astype(np.float64)
+    return Candidates(clips, embeddings, complexity, scores)
+
+
+def candidates_ars(candidates: Candidates, config: SamplerConfig) -> AdaptiveRatio:
+    """Adaptive Ratio Selection over the (n, D) embeddings of ``candidates`` (read with ``needs`` holding
+    ``embedding``), with the c and variance share of ``config``; the embeddings are standardised already when
+    ``config`` says so, so ARS does not standardise them again."""
+    return adaptive_ratio(candidates.embeddings, c=config.ars_c, variance=config.ars_variance, standardize=False)
+
+
+def corpus_ars(corpus: Corpus, config: SamplerConfig, roles: dict[str, str]) -> AdaptiveRatio:
+    """Adaptive Ratio Selection over the candidates ``config`` asks for (read through the scorer's column
+    ``roles``): d_eff, EDR = d_eff / D, the ratio r* = c·EDR² and the count it selects. Reads the embeddings alone;
+    neither complexity nor score is computed."""
+    return candidates_ars(candidates_of(corpus, config, roles, needs=frozenset({"embedding"})), config)
+
+
+def selection_size(candidates: Candidates, config: SamplerConfig) -> tuple[int, AdaptiveRatio | None]:
+    """How many to choose, and the ARS result when ``ratio: auto`` decided it."""
+    n = candidates.clips.size
+    if config.ratio == "auto":
+        ars = candidates_ars(candidates, config)
+        return ars.count, ars
+    if config.count is not None:
+        if config.count > n:
+            raise LimmtError(f"count {config.count} is larger than the {n} candidates; ask for at most {n}, or a "
+                             f"ratio")
+        return config.count, None
+    ratio = DEFAULT_RATIO if config.ratio is None else config.ratio
+    return max(1, round(ratio * n)), None
+
+
+@dataclass(frozen=True)
+class SelectionRun:
+    """What :func:`select_clips` did: the selection's name, the sampler, the candidates and the chosen clips (both
+    sorted indices into the store), and the ARS figures when ``ratio: auto`` sized it."""
+
+    name: str
+    sampler: str
+    candidates: np.ndarray
+    clips: np.ndarray
+    ars: AdaptiveRatio | None
+
+
+def select_clips(corpus: Corpus, sampler: Sampler, name: str, roles: dict[str, str]) -> SelectionRun:
+    """Run ``sampler`` on ``corpus``, its candidates chosen by the scorer's column ``roles``, and write
+    ``selections/<name>`` with the sampler, its config and the producers of the columns it read."""
+    config = sampler.config
+    needs = sampler.needs()
+    candidates = candidates_of(corpus, config, roles, needs, cache=True)
+    count, ars = selection_size(candidates, config)
+    if not sampler.sized:
+        count = candidates.clips.size
+    positions = np.asarray(sampler.choose(candidates, count), dtype=np.int64)
+    if positions.size != count or np.unique(positions).size != count:
+        raise LimmtError(f"sampler {sampler.name!r} returned {positions.size} positions ({np.unique(positions).size} "
+                         f"distinct) instead of {count} distinct ones")
+    clips = np.sort(candidates.clips[positions])
+    corpus.refresh()
+    producers = {info.path: info.producer.get("config_hash") for info in corpus.columns()}
+    inputs = [path for path in (candidate_mask_column(roles, config),
+                                COMPLEXITY_COLUMN if "complexity" in needs else None,
+                                roles["score"] if "score" in needs else None,
+                                f"embeddings/{embedding_name(corpus, config)}" if "embedding" in needs else None)
+              if path is not None and path in producers]
+    resolved = {**config.model_dump(mode="json"),
+                "embedding": embedding_name(corpus, config) if "embedding" in needs else config.embedding}
+    producer = Producer(name=sampler.name, version=sampler.version,
+                        config={**resolved, "inputs": {path: producers[path] for path in inputs}, "count": count})
+    corpus.write_selection(name, clips, producer)
+    return SelectionRun(name, sampler.name, candidates.clips, clips, ars)
+
+
+def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
+                      roles: dict[str, str]) -> dict[str, Any]:
+    """How the clips ``run`` chose compare to its candidates, as JSON-ready values (what ``limmt select`` prints):
+
+    - ``selection``, ``sampler``, ``candidates`` and ``chosen`` (counts), ``ars`` (the ARS figures, or None);
+    - ``by_source``, and ``by_behaviour`` when the store has a ``labels/behaviour`` column: per value (sorted),
+      ``{"chosen": n, "candidates": n}``;
+    - ``complexity`` (rad²/s², with the λ of ``config``), and ``score`` when the scorer's ``roles`` name one: per
+      group ``chosen`` and ``candidates``, the percentiles of :data:`SUMMARY_PERCENTILES` (``p10``, ``p50``, ``p90``).
+    """
+    columns = {info.path for info in corpus.columns()}
+    candidates = run.candidates
+    summary: dict[str, Any] = {"selection": run.name, "sampler": run.sampler, "candidates": int(candidates.size),
+                               "chosen": int(run.clips.size), "ars": dataclasses.asdict(run.ars) if run.ars else None}
+    groups = {"source": corpus.clip_column("source")}
+    if "labels/behaviour" in columns:
+        groups["behaviour"] = corpus.read_column("labels/behaviour")
+    for label, values in groups.items():
+        chosen, pool = Counter(values[run.clips].tolist()), Counter(values[candidates].tolist())
+        summary[f"by_{label}"] = {key: {"chosen": chosen.get(key, 0), "candidates": pool[key]} for key in sorted(pool)}
+    figures = {"complexity": corpus_complexity(corpus, config.complexity_lambda)}
+    if "score" in roles:
+        figures["score"] = _column(corpus, roles["score"], f"run `limmt score {corpus.path}` first")
+    for label, values in figures.items():
+        summary[label] = {group: _percentiles(values[rows]) for group, rows in (("chosen", run.clips),
+                                                                                ("candidates", candidates))}
+    return summary
+
+
+def _percentiles(values: np.ndarray) -> dict[str, float]:
+    """The :data:`SUMMARY_PERCENTILES` of (n,) values, in their unit."""
+    return dict(zip(SUMMARY_PERCENTILES, map(float, np.percentile(values, list(SUMMARY_PERCENTILES.values())))))

@@ -1,0 +1,89 @@
+from __future__ import annotations
+
+import pytest
+
+import limmt
+from limmt.errors import PluginError
+from limmt.plugins.manager import build_plugin_manager, get_plugin_manager, get_registry
+from tests.plugin_helpers import BROKEN_IMPORT, BROKEN_REGISTER, GOOD, UNKNOWN_HOOK, install_fake_plugin
+
+
+@pytest.fixture
+def site(tmp_path, monkeypatch):
+    site = tmp_path / "site"
+    install_fake_plugin(site, "limmt-toy", "limmt_toy", GOOD, version="1.2")
+    install_fake_plugin(site, "limmt-broken", "limmt_broken", BROKEN_IMPORT)
+    install_fake_plugin(site, "limmt-badreg", "limmt_badreg", BROKEN_REGISTER)
+    install_fake_plugin(site, "limmt-typo", "limmt_typo", UNKNOWN_HOOK)
+    monkeypatch.syspath_prepend(str(site))
+    monkeypatch.delenv("LIMMT_LOAD_PLUGINS", raising=False)
+    monkeypatch.delenv("LIMMT_STRICT_PLUGINS", raising=False)
+    return site
+
+
+def test_builtins_register_like_plugins():
+    registry = build_plugin_manager(load_entrypoints=False).registry
+    assert registry.names("formats") == ["unitree_csv", "beyondmimic_npz", "phuma_npy", "gmr_pkl", "amass_npz",
+                                         "lafan1_bvh", "phuma_smplx_npy"]
+    component = registry.get("formats", "unitree_csv")
+    assert component.package == "limmt" and component.plugin == "limmt.plugins.builtin.formats"
+
+
+def test_broken_plugins_are_reported_and_skipped(site, capsys):
+    pm = build_plugin_manager()
+    registry = pm.registry
+    toy = registry.get("scorers", "toy")
+    assert (toy.package, toy.version, toy.plugin) == ("limmt-toy", "1.2", "limmt_toy")
+    assert toy.description == "Scores every clip 100."
+    assert registry.names("formats")  # the built-ins still work
+    assert {c.package for c in registry.components("samplers")} == {"limmt"}  # the broken one added none
+    errors = capsys.readouterr().err
+    assert "plugin 'limmt_broken' (limmt-broken 0.1) failed: ModuleNotFoundError" in errors
+    assert "plugin 'limmt_badreg' (limmt-badreg 0.1) failed: RuntimeError: sampler table missing" in errors
+    assert "plugin 'limmt_typo' (limmt-typo 0.1) failed" in errors and "register_flavours" in errors
+    assert {f.plugin for f in pm.failures} == {"limmt_broken", "limmt_badreg", "limmt_typo"}
+
+
+def test_strict_mode_raises(site, monkeypatch):
+    monkeypatch.setenv("LIMMT_STRICT_PLUGINS", "1")
+    with pytest.raises(PluginError, match="plugin .limmt_(broken|typo). .* failed"):
+        build_plugin_manager()
+
+
+def test_load_plugins_allow_list(site, monkeypatch, capsys):
+    monkeypatch.setenv("LIMMT_LOAD_PLUGINS", "limmt-toy")
+    assert build_plugin_manager().registry.names("scorers") == ["physics", "toy"]
+    assert capsys.readouterr().err == ""
+    monkeypatch.setenv("LIMMT_LOAD_PLUGINS", "")
+    assert build_plugin_manager().registry.names("scorers") == ["physics"]  # the built-ins only
+
+
+def test_a_name_taken_by_a_builtin_stays_with_it(capsys):
+    class Clash:
+        name = "unitree_csv"
+
+    class Plugin:
+        @limmt.hookimpl
+        def register_formats(self, register):
+            register(Clash())
+
+    pm = build_plugin_manager(load_entrypoints=False)
+    pm.register(Plugin(), name="clash")
+    assert pm.registry.get("formats", "unitree_csv").plugin == "limmt.plugins.builtin.formats"
+    assert "already registered by 'limmt.plugins.builtin.formats'" in capsys.readouterr().err
+
+
+def test_the_testing_fixture_swaps_in_a_clean_manager(limmt_plugin_manager):
+    assert get_plugin_manager() is limmt_plugin_manager
+    assert get_registry().names("scorers") == ["physics"]
+
+    class Scorer:
+        name = "mine"
+
+    class Plugin:
+        @limmt.hookimpl
+        def register_scorers(self, register):
+            register(Scorer)
+
+    limmt_plugin_manager.register(Plugin())
+    assert get_registry().names("scorers") == ["physics", "mine"]  # the cached registry was rebuilt
