@@ -87,3 +87,45 @@ def test_the_testing_fixture_swaps_in_a_clean_manager(limmt_plugin_manager):
 
     limmt_plugin_manager.register(Plugin())
     assert get_registry().names("scorers") == ["physics", "mine"]  # the cached registry was rebuilt
+
+
+def test_a_component_breaking_its_contract_is_reported_and_skipped(capsys):
+    """A scorer must say which column is its ``keep``, and a sampler may use only inputs Stage III computes: one
+    that does not is reported with its plugin and skipped, and the rest of the plugins stay."""
+    from limmt.plugin_api import Sampler, Scorer
+
+    class NoKeep(Scorer):
+        name = "no-keep"
+        roles = {"score": "scores/no-keep/value"}
+
+        def columns(self):
+            return {"scores/no-keep/value": float}
+
+        def score(self, clip):
+            return {"scores/no-keep/value": 0.0}
+
+    class Unknown(Sampler):
+        name = "unknown-inputs"
+        uses = frozenset({"embedding", "mood"})
+
+        def choose(self, candidates, count):
+            return list(range(count))
+
+    class Plugin:
+        @limmt.hookimpl
+        def register_scorers(self, register):
+            register(NoKeep)
+
+        @limmt.hookimpl
+        def register_samplers(self, register):
+            register(Unknown)
+
+    pm = build_plugin_manager(load_entrypoints=False)
+    pm.register(Plugin(), name="contract-breaker")
+    registry = pm.registry
+    assert not registry.has("scorers", "no-keep") and not registry.has("samplers", "unknown-inputs")
+    assert registry.has("scorers", "physics") and registry.has("samplers", "wfps")
+    errors = capsys.readouterr().err
+    assert "scorer 'no-keep' declares no 'keep' column in its roles" in errors
+    assert ("sampler 'unknown-inputs' uses unknown inputs ['mood']; the inputs are: embedding, complexity, "
+            "score") in errors
