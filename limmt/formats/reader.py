@@ -230,6 +230,16 @@ class CorpusReading(CorpusMetadata):
             raise LimmtError(f"{self.path} has no column {path!r}; columns: {choices}")
         return self._root[path][...]
 
+    def read_clip_column(self, path: str, hint: str) -> np.ndarray:
+        """A derived column that covers every clip, (N,) or (N, D); an error ending in ``hint`` (what to run) when the
+        store lacks it or holds it for fewer clips (clips were added since it was written)."""
+        if path not in self._attrs["columns"]:
+            raise LimmtError(f"{self.path} has no {path} column; {hint}")
+        values = self._root[path][...]
+        if values.shape[0] != self.n_clips:
+            raise LimmtError(f"{self.path}: {path} covers {values.shape[0]} of {self.n_clips} clips; {hint}")
+        return values
+
     def read_selection(self, name: str) -> np.ndarray:
         """The sorted clip indices of a selection."""
         if name not in self._attrs["selections"]:

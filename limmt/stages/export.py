@@ -185,11 +185,7 @@ def chosen_clips(corpus: Corpus, selection: str | None, keep: str | None) -> tup
         return corpus.read_selection(selection), f"selections/{selection}"
     if keep is None or not any(column.path == keep for column in corpus.columns()):
         return np.arange(corpus.n_clips), "all"
-    kept = corpus.read_column(keep)
-    if kept.shape[0] != corpus.n_clips:
-        raise LimmtError(f"{corpus.path}: {keep} covers {kept.shape[0]} of {corpus.n_clips} clips; run "
-                         f"`limmt score` again, or name a selection")
-    return np.flatnonzero(kept), keep
+    return np.flatnonzero(corpus.read_clip_column(keep, "run `limmt score` again, or name a selection")), keep
 
 
 def _write_clips(fmt: MotionFormat, options: WriteOptions, robot: RobotSpec, clips: Iterable[tuple[str, Clip]],

@@ -69,3 +69,16 @@ def test_a_human_stores_scalar_columns_add_height_and_gender(tmp_path):
     columns = corpus.scalar_columns()
     assert list(columns) == ["clip_id", "name", "source", "fps", "length", "height", "gender"]
     assert np.isnan(columns["height"][0]) and columns["gender"].tolist() == [""]
+
+
+def test_a_clip_column_must_cover_every_clip(tmp_path):
+    corpus = Corpus.open(make_corpus(tmp_path / "c.zarr", [make_clip(frames=10, seed=i) for i in range(3)]).path,
+                         writable=True)
+    with pytest.raises(LimmtError, match=r"has no scores/x/v column; run it first"):
+        corpus.read_clip_column("scores/x/v", "run it first")
+    corpus.write_column("scores/x/v", np.arange(3.0), Producer(name="t", version="1"))
+    np.testing.assert_array_equal(corpus.read_clip_column("scores/x/v", "run it first"), [0.0, 1.0, 2.0])
+    with corpus.writer() as writer:
+        writer.append(make_clip(frames=10, seed=9))
+    with pytest.raises(LimmtError, match=r"scores/x/v covers 3 of 4 clips; run it again"):
+        Corpus.open(corpus.path).read_clip_column("scores/x/v", "run it again")

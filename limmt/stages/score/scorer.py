@@ -128,13 +128,7 @@ def role_column(corpus: Corpus, roles: dict[str, str], role: str, hint: str) -> 
     lacks the column or has it for fewer clips."""
     if role not in roles:
         raise LimmtError(f"the scorer declares no {role!r} column (its roles: {', '.join(roles) or 'none'})")
-    path = roles[role]
-    if path not in {info.path for info in corpus.columns()}:
-        raise LimmtError(f"{corpus.path} has no {path} column; {hint}")
-    values = corpus.read_column(path)
-    if values.shape[0] != corpus.n_clips:
-        raise LimmtError(f"{corpus.path}: {path} covers {values.shape[0]} of {corpus.n_clips} clips; {hint}")
-    return values
+    return corpus.read_clip_column(roles[role], hint)
 
 
 def stored_scorer(registry: Registry, corpus: Corpus, name: str | None = None, *,

@@ -130,15 +130,6 @@ def make_sampler(registry: Registry, settings: BaseModel | dict[str, Any] | None
     return registry.build("samplers", settings, "wfps")
 
 
-def _column(corpus: Corpus, path: str, hint: str) -> np.ndarray:
-    if path not in {info.path for info in corpus.columns()}:
-        raise LimmtError(f"{corpus.path} has no {path} column; {hint}")
-    values = corpus.read_column(path)
-    if values.shape[0] != corpus.n_clips:
-        raise LimmtError(f"{corpus.path}: {path} covers {values.shape[0]} of {corpus.n_clips} clips; {hint}")
-    return values
-
-
 def embeddings_in(corpus: Corpus) -> list[str]:
     """The names of the embeddings the store holds (``embeddings/<name>`` columns)."""
     return [info.path.removeprefix("embeddings/") for info in corpus.columns() if info.path.startswith("embeddings/")]
@@ -169,7 +160,7 @@ def candidates_of(corpus: Corpus, config: SamplerConfig, roles: dict[str, str],
     computed complexity is stored for the next sampler."""
     score = f"run `limmt score {corpus.path}` first"
     mask_column = candidate_mask_column(roles, config)
-    clips = (np.flatnonzero(_column(corpus, mask_column, score)) if mask_column is not None
+    clips = (np.flatnonzero(corpus.read_clip_column(mask_column, score)) if mask_column is not None
              else np.arange(corpus.n_clips))
     if not clips.size:
         raise LimmtError(f"{corpus.path}: no clip is a candidate ({'kept' if config.physics_filter else 'valid'})")
@@ -179,7 +170,7 @@ def candidates_of(corpus: Corpus, config: SamplerConfig, roles: dict[str, str],
         held = embeddings_in(corpus)
         embed_hint = (f"choose one of the embeddings there: {', '.join(held)}" if held
                       else f"run `limmt embed {corpus.path}` first")
-        embeddings = _column(corpus, f"embeddings/{name}", embed_hint)[clips].astype(np.float64)
+        embeddings = corpus.read_clip_column(f"embeddings/{name}", embed_hint)[clips].astype(np.float64)
         bad = np.flatnonzero(~np.isfinite(embeddings).all(axis=1))
         if bad.size:
             names = ", ".join(corpus.clip_column("name")[clips[bad[:5]]].tolist())
@@ -194,7 +185,7 @@ def candidates_of(corpus: Corpus, config: SamplerConfig, roles: dict[str, str],
         if "score" not in roles:
             raise LimmtError(f"the sampler ranks by the scorer's score, but the scorer declares no 'score' column "
                              f"(its roles: {', '.join(roles)})")
-        scores = _column(corpus, roles["score"], score)[clips].astype(np.float64)
+        scores = corpus.read_clip_column(roles["score"], score)[clips].astype(np.float64)
     return Candidates(clips, embeddings, complexity, scores)
 
 
@@ -290,7 +281,7 @@ def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
         summary[f"by_{label}"] = {key: {"chosen": chosen.get(key, 0), "candidates": pool[key]} for key in sorted(pool)}
     figures = {"complexity": corpus_complexity(corpus, config.complexity_lambda)}
     if "score" in roles:
-        figures["score"] = _column(corpus, roles["score"], f"run `limmt score {corpus.path}` first")
+        figures["score"] = corpus.read_clip_column(roles["score"], f"run `limmt score {corpus.path}` first")
     for label, values in figures.items():
         summary[label] = {group: _percentiles(values[rows]) for group, rows in (("chosen", run.clips),
                                                                                 ("candidates", candidates))}
