@@ -2,11 +2,15 @@
 
 A table (``robots/<robot>/retarget/<skeleton>.yaml``) lists position targets as a chain from the root: a body's
 target is its ``start`` body's target plus the human bone from ``start``'s joint to its joint, scaled to the robot's
-bone between the two bodies (lengths measured on the clip and on the robot at its zero pose). Matching bone by
-bone keeps the targets reachable: limbs keep their directions and take the robot's lengths, so hands do not pull
-the arms straight. The root's target is the human root scaled by the leg ratio (robot over human hip-to-ankle
-length along the chain), which sets the robot's stride and height from the subject's; a leg scaled by that same
-ratio throughout (``scale: leg``) puts the ankle target at the scaled human ankle, so a planted foot stays planted.
+bone between the two bodies (lengths measured on the clip and on the robot at its zero pose). Matching bone by bone
+keeps the targets reachable: limbs keep their directions and take the robot's lengths, so hands do not pull the arms
+straight. The shoulders are placed by the robot's own torso (``scale: robot``): the robot's offset from the pelvis
+to each shoulder, turned as the human torso turns. A human's shoulders, scaled, sit closer together than the G1's
+(by 3.9 cm a side for LaFAN1's skeleton, 2.5 cm for the AMASS sample's body at rest), and arms chained from them
+hang inside the robot's chest. The root's target is the human root scaled by the leg ratio (robot over human
+hip-to-ankle length along the chain), which sets the robot's stride and height from the subject's; a leg scaled by
+that same ratio throughout (``scale: leg``) puts the ankle target at the scaled human ankle, so a planted foot stays
+planted.
 
 Orientation targets are built from joint positions, not from the skeleton's joint frames: a frame's first axis
 points from one joint to another (e.g. pelvis ``z`` from the pelvis up the spine), its second is the component of
@@ -42,9 +46,19 @@ class PositionTarget(_Strict):
     joint: str
     start: str = Field(description="the body whose target this one is chained from (listed earlier)")
     weight: float = Field(gt=0, description="IK weight of the position task, per m²")
-    scale: Literal["bone", "leg"] = Field(
+    scale: Literal["bone", "leg", "robot"] = Field(
         "bone", description="bone: the robot's over the human's length of this bone; leg: the leg ratio, as the "
-                            "root's. A leg scaled by the leg ratio throughout keeps a planted human foot planted")
+                            "root's. A leg scaled by the leg ratio throughout keeps a planted human foot planted. "
+                            "robot: not the human bone but the robot's own offset from start to body, turned as "
+                            "the orientation target of `frame` turns")
+    frame: str | None = Field(None, description="with scale: robot, the body whose orientation target turns the "
+                                                "offset (e.g. the torso for the shoulders)")
+
+    @model_validator(mode="after")
+    def _frame_with_robot_scale(self) -> PositionTarget:
+        if (self.scale == "robot") != (self.frame is not None):
+            raise ValueError(f"position target {self.body!r}: give `frame` exactly when scale is 'robot'")
+        return self
 
 
 class OrientationTarget(_Strict):
@@ -79,10 +93,14 @@ class MappingTable(_Strict):
     @model_validator(mode="after")
     def _chained(self) -> MappingTable:
         seen = {self.root_body}
+        oriented = [o.body for o in self.orientations]
         for target in self.positions:
             if target.start not in seen:
                 raise ValueError(f"position target {target.body!r} starts from {target.start!r}, which is not the "
                                  f"root or a body listed before it")
+            if target.frame is not None and target.frame not in oriented:
+                raise ValueError(f"position target {target.body!r} turns with {target.frame!r}, which has no "
+                                 f"orientation target; choose one of {oriented}")
             seen.add(target.body)
         return self
 

@@ -10,6 +10,7 @@ geom poses after the loop, exactly, for the geoms the model lets touch the floor
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -36,7 +37,7 @@ class Replay:
         sole_pos: (T, F, S, 3) world position of the centre of each foot's S sole spheres (a sphere's bottom, the
             point a foot stands on, is its radius lower).
         sole_radius: (F, S) radius of each sole sphere (F feet, order of ``foot_names``).
-        floor_penetration: (T,) depth below the floor of the deepest robot point, 0 when nothing penetrates.
+        lowest_point: (T,) height above the floor of the robot's lowest point (negative below it).
         self_penetration: (T,) summed depth of the self contacts of each frame, 0 when none.
         self_contacts: (K, 4) one row per self contact: frame, body index 1, body index 2 (into ``body_names``),
             penetration depth.
@@ -52,7 +53,7 @@ class Replay:
     foot_pos: np.ndarray
     sole_pos: np.ndarray
     sole_radius: np.ndarray
-    floor_penetration: np.ndarray
+    lowest_point: np.ndarray
     self_penetration: np.ndarray
     self_contacts: np.ndarray
     joint_pos: np.ndarray
@@ -62,6 +63,18 @@ class Replay:
     @property
     def length(self) -> int:
         return int(self.body_pos.shape[0])
+
+    @property
+    def floor_penetration(self) -> np.ndarray:
+        """(T,) depth below the floor of the deepest robot point, 0 when nothing penetrates."""
+        return np.maximum(-self.lowest_point, 0.0)
+
+    def raised(self, height: float) -> Replay:
+        """This replay with the whole robot ``height`` m higher (lower when negative): positions and the lowest
+        point move, self contacts and joints do not. Equal to replaying the clip with its root that much higher."""
+        up = np.array([0.0, 0.0, height])
+        return dataclasses.replace(self, body_pos=self.body_pos + up, foot_pos=self.foot_pos + up,
+                                   sole_pos=self.sole_pos + up, lowest_point=self.lowest_point + height)
 
     @property
     def sole_bottom(self) -> np.ndarray:
@@ -118,9 +131,9 @@ class _FloorGeoms:
         self._cylinders = np.flatnonzero(disk > 0)
         self._disk = disk[self._cylinders]
 
-    def depth(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray) -> np.ndarray:
-        """(T,) depth below the floor (z = 0) of the deepest point, 0 when none is below, from the (T, ngeom, 3)
-        geom positions and (T, ngeom, 9) rotation matrices."""
+    def lowest(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray) -> np.ndarray:
+        """(T,) height of the lowest point of these geoms above the floor (z = 0), negative below it, from the
+        (T, ngeom, 3) geom positions and (T, ngeom, 9) rotation matrices."""
         frames = geom_xpos.shape[0]
         rotations = geom_xmat.reshape(frames, -1)
         z_axis = rotations[:, self._z_axis]
@@ -130,7 +143,7 @@ class _FloorGeoms:
         tilt = z_axis[:, self._cylinders]
         reach[:, self._cylinders] += self._disk * np.sqrt(np.clip(1.0 - tilt**2, 0.0, None))
         lowest = geom_xpos.reshape(frames, -1)[:, self._centre_z] - reach
-        return np.maximum(-lowest.min(axis=1, initial=np.inf), 0.0)
+        return lowest.min(axis=1, initial=np.inf)
 
 
 @functools.lru_cache(maxsize=8)
@@ -203,7 +216,7 @@ class Replayer:
                 distances[stored : stored + count] = contact.dist
                 stored += count
         self_penetration, self_contacts = self._sort_contacts(contact_count, geoms[:stored], distances[:stored])
-        floor_penetration = self._floor_geoms.depth(geom_xpos, geom_xmat)
+        lowest_point = self._floor_geoms.lowest(geom_xpos, geom_xmat)
         sole_pos = geom_xpos[:, self._sole_geoms]
         body_pos = xpos[:, 1:]
         joints = qpos[:, 7:]
@@ -212,9 +225,36 @@ class Replayer:
             fps=float(fps), body_names=self.body_names, body_pos=body_pos, foot_names=self.foot_names,
             foot_pos=body_pos[:, self._foot_bodies - 1], sole_pos=sole_pos,
             sole_radius=self._sole_radius,
-            floor_penetration=floor_penetration, self_penetration=self_penetration, self_contacts=self_contacts,
+            lowest_point=lowest_point, self_penetration=self_penetration, self_contacts=self_contacts,
             joint_pos=joints, joint_vel=vel, joint_acc=acc,
         )
+
+    def update(self, replay: Replay, qpos: np.ndarray, frames: np.ndarray) -> Replay:
+        """The replay of (T, nq) ``qpos`` given ``replay``, that of a clip which differs from ``qpos`` only at the
+        indices ``frames``: those frames are replayed again and the rest is kept (joint derivatives are taken anew
+        over the whole clip). Costs what replaying ``frames`` alone does."""
+        qpos = np.asarray(qpos, dtype=np.float64)
+        frames = np.asarray(frames, dtype=np.int64)
+        part = self.replay(qpos[frames], replay.fps)
+
+        def spliced(whole: np.ndarray, new: np.ndarray) -> np.ndarray:
+            out = whole.copy()
+            out[frames] = new
+            return out
+
+        kept = replay.self_contacts[~np.isin(replay.self_contacts[:, 0], frames)]
+        moved = part.self_contacts.copy()
+        moved[:, 0] = frames[moved[:, 0].astype(np.int64)]
+        contacts = np.concatenate([kept, moved])
+        joints = qpos[:, 7:]
+        vel, acc = finite_differences(joints, replay.fps)
+        return dataclasses.replace(
+            replay, body_pos=spliced(replay.body_pos, part.body_pos), foot_pos=spliced(replay.foot_pos, part.foot_pos),
+            sole_pos=spliced(replay.sole_pos, part.sole_pos), lowest_point=spliced(replay.lowest_point,
+                                                                                   part.lowest_point),
+            self_penetration=spliced(replay.self_penetration, part.self_penetration),
+            self_contacts=contacts[np.argsort(contacts[:, 0], kind="stable")], joint_pos=joints, joint_vel=vel,
+            joint_acc=acc)
 
     def _sort_contacts(self, contact_count: np.ndarray, geoms: np.ndarray,
                        distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

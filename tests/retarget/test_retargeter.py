@@ -131,6 +131,60 @@ def test_a_synthetic_lafan1_bvh_retargets_inside_every_joint_range(tmp_path: Pat
     assert done.clip.length == 90 and done.clip.fps == 30.0
 
 
+ARM_BODIES = ("shoulder_roll_link", "shoulder_yaw_link", "elbow_link", "wrist_roll_link", "wrist_pitch_link",
+              "wrist_yaw_link")
+
+
+def _arm_in_body(replay) -> np.ndarray:
+    """(T,) deepest contact of an arm link with the torso, the pelvis or a leg."""
+    deepest = np.zeros(replay.length)
+    for frame, a, b, depth in replay.self_contacts:
+        names = (replay.body_names[int(a)], replay.body_names[int(b)])
+        arms = [n.split("_", 1)[1] in ARM_BODIES for n in names]
+        if arms.count(True) == 1:
+            deepest[int(frame)] = max(deepest[int(frame)], depth)
+    return deepest
+
+
+def test_an_arms_at_the_sides_walk_keeps_the_arms_outside_the_torso_and_hips(tmp_path: Path) -> None:
+    from limmt.human.scripted import scripted_motion
+    from limmt.robot.replay import Replayer
+
+    path = tmp_path / "walk1_subject9.bvh"
+    write_bvh(path, scripted_motion(("stand", "walk", "turn", "arm_swing"), seconds_each=3.0, seed=1))
+    [motion] = read_bvh(path)
+    table = load_mapping("g1", motion.skeleton.name)
+    replayer = Replayer(ROBOT)
+    done = retarget(motion, table, ROBOT)
+    unconstrained = retarget(motion, table, ROBOT, RetargetConfig(self_collision=False))
+    inside, before = (_arm_in_body(replayer.replay(r.clip.qpos, 30.0)) for r in (done, unconstrained))
+    assert np.mean(before > 0.005) > 0.1  # the hands hang into the hips unless kept out
+    assert np.mean(inside > 0.005) <= 0.02 and inside.max() <= 0.01, (np.mean(inside > 0.005), inside.max())
+    assert done.quality["self_penetration_share"] <= 0.02 and done.quality["self_penetration_max"] <= 0.02
+    speed = np.abs(np.diff(done.clip.qpos[:, ROOT_DIM:], axis=0)) * 30.0
+    assert (speed <= ROBOT.velocity_limits * 1.01).all()
+    # What the arms give up to stay out: the hands' targets, by a few centimetres at most on average.
+    assert done.quality["key_error_mean"] <= unconstrained.quality["key_error_mean"] + 0.01
+
+
+def test_retargets_stay_out_of_themselves_on_unitrees_mesh_model(shared_data: Path) -> None:
+    """Judged on Unitree's own model (link meshes, collided as convex hulls), not on limmt's primitives."""
+    from limmt.formats.amass import read_amass
+    from limmt.human.scripted import scripted_motion
+    from limmt.robot.reference import reference_model, self_contacts
+    from limmt.robot.replay import Replayer
+    from tests.conftest import SHARED
+
+    mesh = reference_model(SHARED / "robots" / "g1_reference" / "g1_29dof.xml")
+    motions = [scripted_motion(seconds_each=3.0, seed=2), *read_amass(shared_data / "amass" / "amass_sample.npz")]
+    for motion in motions:
+        done = retarget(motion, load_mapping("g1", motion.skeleton.name), ROBOT)
+        deepest = self_contacts(mesh, done.clip.qpos.astype(np.float64)).deepest
+        assert np.mean(deepest > 0.01) <= 0.02 and deepest.max() <= 0.02, (motion.name, deepest.max())
+        sole = np.median(Replayer(ROBOT).replay(done.clip.qpos, done.clip.fps).lowest_sole)
+        assert abs(sole) <= 0.005, (motion.name, sole)
+
+
 def test_bad_motions_are_refused_with_the_file() -> None:
     ik = WholeBodyIK(ROBOT, load_mapping("g1", "lafan1"))
     motion = make_human_motion(frames=10)

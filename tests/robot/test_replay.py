@@ -33,6 +33,39 @@ def test_a_clip_lifted_by_30_cm_has_soles_30_cm_higher(replayer):
     assert lifted.floor_penetration.max() == 0.0
 
 
+def _same(a, b) -> None:
+    for field in ("body_pos", "foot_pos", "sole_pos", "lowest_point", "floor_penetration", "self_penetration",
+                  "self_contacts", "joint_pos", "joint_vel", "joint_acc"):
+        np.testing.assert_allclose(getattr(a, field), getattr(b, field), atol=1e-9, err_msg=field)
+
+
+def test_a_raised_replay_is_the_replay_of_the_raised_clip(replayer):
+    sunk = cross_forearms(standing(6))
+    for side in ("left", "right"):
+        sunk[:, joint_column(f"{side}_elbow_joint")] = 1.2
+    sunk[:, 2] -= 0.05  # in the floor and in itself: every field moves but the self contacts
+    raised = sunk.copy()
+    raised[:, 2] += 0.08
+    _same(replayer.replay(sunk, 30).raised(0.08), replayer.replay(raised, 30))
+
+
+def test_an_updated_replay_is_the_replay_of_the_changed_clip(replayer):
+    before = standing(20)
+    after = before.copy()
+    frames = np.array([3, 4, 5, 11])
+    after[frames] = cross_forearms(after[frames])
+    for side in ("left", "right"):
+        after[frames, joint_column(f"{side}_elbow_joint")] = 1.2
+    after[frames, 2] -= 0.02
+    updated = replayer.update(replayer.replay(before, 30), after, frames)
+    fresh = replayer.replay(after, 30)
+    assert fresh.self_contacts.shape[0] > 0
+    _same(updated, fresh)
+    back = replayer.update(fresh, before, frames)  # and contacts that end are dropped
+    assert back.self_contacts.shape == (0, 4)
+    _same(back, replayer.replay(before, 30))
+
+
 def test_a_pose_sunk_5_cm_penetrates_5_cm(replayer):
     sunk = standing(30)
     sunk[:, 2] -= 0.05
@@ -43,6 +76,8 @@ def test_a_pose_sunk_5_cm_penetrates_5_cm(replayer):
 
 def test_crossed_forearms_are_a_self_contact_and_open_arms_are_not(replayer):
     crossed = cross_forearms(standing(5))
+    for side in ("left", "right"):  # elbows opened a little, so the wrists cross (the hands are out of self collision)
+        crossed[:, joint_column(f"{side}_elbow_joint")] = 1.2
     result = replayer.replay(crossed, 30)
     assert np.all(result.self_penetration > 0.01)
     bodies = {frozenset((result.body_names[int(a)], result.body_names[int(b)])) for _, a, b, _ in result.self_contacts}

@@ -125,9 +125,9 @@ class SelfCollisionConfig(TermConfig):
 class SelfCollision(PenaltyTerm):
     """Mean over frames of the summed depth of the robot's self contacts (links pushed into each other), in cm.
 
-    Real retargets brush hands on thighs and fold the hips into the torso (LaFAN1 0.5-2.1 cm, holosoma's box lift
-    5.8 cm); at the paper's light weight only arms buried in the body for most of a clip (about 60 cm summed per
-    frame) cost 10 points."""
+    Real retargets brush wrists on the hips and press upper arms into the chest (LaFAN1 0.03-0.6 cm, holosoma's box
+    lift 2.2 cm, on the collision model fitted to Unitree's meshes); at the paper's light weight only arms buried in
+    the body for most of a clip (about 60 cm summed per frame) cost 10 points."""
 
     name = "self_collision"
     unit = "cm"

@@ -11,8 +11,8 @@ positions:
   - {body: right_knee_link, joint: RightLeg, start: right_hip_roll_link, weight: 10, scale: leg}
   - {body: left_ankle_roll_link, joint: LeftFoot, start: left_knee_link, weight: 50, scale: leg}
   - {body: right_ankle_roll_link, joint: RightFoot, start: right_knee_link, weight: 50, scale: leg}
-  - {body: left_shoulder_roll_link, joint: LeftArm, start: pelvis, weight: 5}
-  - {body: right_shoulder_roll_link, joint: RightArm, start: pelvis, weight: 5}
+  - {body: left_shoulder_roll_link, joint: LeftArm, start: pelvis, weight: 5, scale: robot, frame: torso_link}
+  - {body: right_shoulder_roll_link, joint: RightArm, start: pelvis, weight: 5, scale: robot, frame: torso_link}
   - {body: left_elbow_link, joint: LeftForeArm, start: left_shoulder_roll_link, weight: 10}
   - {body: right_elbow_link, joint: RightForeArm, start: right_shoulder_roll_link, weight: 10}
   - {body: left_wrist_yaw_link, joint: LeftHand, start: left_elbow_link, weight: 10}

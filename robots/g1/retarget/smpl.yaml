@@ -13,8 +13,8 @@ positions:
   - {body: right_knee_link, joint: right_knee, start: right_hip_roll_link, weight: 10, scale: leg}
   - {body: left_ankle_roll_link, joint: left_ankle, start: left_knee_link, weight: 50, scale: leg}
   - {body: right_ankle_roll_link, joint: right_ankle, start: right_knee_link, weight: 50, scale: leg}
-  - {body: left_shoulder_roll_link, joint: left_shoulder, start: pelvis, weight: 5}
-  - {body: right_shoulder_roll_link, joint: right_shoulder, start: pelvis, weight: 5}
+  - {body: left_shoulder_roll_link, joint: left_shoulder, start: pelvis, weight: 5, scale: robot, frame: torso_link}
+  - {body: right_shoulder_roll_link, joint: right_shoulder, start: pelvis, weight: 5, scale: robot, frame: torso_link}
   - {body: left_elbow_link, joint: left_elbow, start: left_shoulder_roll_link, weight: 10}
   - {body: right_elbow_link, joint: right_elbow, start: right_shoulder_roll_link, weight: 10}
   - {body: left_wrist_yaw_link, joint: left_wrist, start: left_elbow_link, weight: 10}

@@ -80,15 +80,17 @@ def test_velocity_a_joint_moving_10_percent_over_its_limit(replayer):
 
 def test_self_collision_of_two_links_pushed_together(replayer):
     crossed = cross_forearms(standing(30))
-    # The depth MuJoCo reports for the two hands, computed on its own.
+    # The depths MuJoCo reports for the geom pairs that touch in this pose (the shoulder-roll motors grazing the two
+    # torso capsules; the hands are out of self collision, as in Unitree's model), each computed on its own.
     model = replayer.model
     data = mujoco.MjData(model)
     data.qpos[:] = crossed[0]
     mujoco.mj_kinematics(model, data)
-    depth = -mujoco.mj_geomDistance(model, data, model.geom("left_hand").id, model.geom("right_hand").id, 0.1, None)
-    assert depth > 0.01
+    pairs = [("torso_left", "left_shoulder_roll"), ("torso_right", "right_shoulder_roll")]
+    depth = sum(-mujoco.mj_geomDistance(model, data, model.geom(a).id, model.geom(b).id, 0.1, None) for a, b in pairs)
+    assert depth > 0.005
     term = SelfCollision()(replayer.replay(crossed, 30.0), ROBOT)
-    assert term == pytest.approx(depth * 100, rel=1e-6)  # the only self contact of the pose, in cm
+    assert term == pytest.approx(depth * 100, rel=1e-6)  # the only self contacts of the pose, in cm
     assert SelfCollision()(replayer.replay(standing_for(1.0), 30.0), ROBOT) == 0.0
 
 
