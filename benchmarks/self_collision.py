@@ -1,6 +1,7 @@
 """Self-collision of retargeted motion, judged on Unitree's mesh model: limmt's retargeter before issue 15 (shoulders
-chained from the human's, no collision constraint), with either fix alone, and now (both), on the same inputs in the
-same run, beside Unitree's own LaFAN1 retargets.
+chained from the human's, no collision constraint), with each fix alone (shoulders at the robot's width, 2 cm more
+clearance, the self-collision constraint) and now (all three), on the same inputs in the same run, beside Unitree's own
+LaFAN1 retargets.
 
 Inputs: scripted LaFAN1-skeleton clips (`limmt.human.scripted`: standing, walking, turning, squats, countermovement
 jumps, arms swinging at the sides), written to BVH and read back as a file would be; and, when ../shared is present,
@@ -12,15 +13,14 @@ the AMASS sample and Unitree's three LaFAN1 G1 retargets. Every robot clip is re
 
 Figures per row: frames with any self contact, frames whose deepest contact exceeds 1 cm, the deepest contact, the
 pairs most often in contact, the median lowest sole point (limmt's replay), key-body error (mean / max, against
-the targets of each run's own table), planted-foot slip (Stage I's measure), robot frames/s on one core and the mean
-S_phy limmt's own Stage I gives the clips (its primitive collision model, issue 15's).
+the targets of each run's own table), planted-foot slip (Stage I's measure) and the mean S_phy limmt's own Stage I
+gives the clips (its primitive collision model). Speed is benchmarks/retarget.py's.
 """
 
 from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from collections import Counter
 from pathlib import Path
 
@@ -45,8 +45,14 @@ REFERENCE = SHARED / "robots" / "g1_reference" / "g1_29dof.xml"
 
 def before(table: MappingTable) -> MappingTable:
     """The table as it was before issue 15: every arm target chained bone by bone from the human's shoulder."""
-    positions = [t.model_copy(update={"scale": "bone", "frame": None}) if t.scale == "robot" else t
-                 for t in table.positions]
+    positions = [t.model_copy(update={"scale": "bone", "frame": None, "clearance": (0.0, 0.0, 0.0)})
+                 if t.scale == "robot" else t for t in table.positions]
+    return table.model_copy(update={"positions": tuple(positions)})
+
+
+def without_clearance(table: MappingTable) -> MappingTable:
+    """The shoulders at the robot's own width, no further out."""
+    positions = [t.model_copy(update={"clearance": (0.0, 0.0, 0.0)}) for t in table.positions]
     return table.model_copy(update={"positions": tuple(positions)})
 
 
@@ -65,31 +71,27 @@ def judge(label: str, clips: list[Clip], mesh, replayer: Replayer, extra: dict[s
                     for (a, b), n in pairs.most_common(3))
     sole = np.median(np.concatenate([replayer.replay(q, 30.0).lowest_sole for q in clips]))
     print(f"| {label} | {np.mean(deepest > 0):.1%} | {np.mean(deepest > 0.01):.1%} | {deepest.max() * 100:.1f} cm | "
-          f"{top or '-'} | {sole * 100:+.1f} cm | {extra.get('key', '-')} | {extra.get('slip', '-')} | "
-          f"{extra.get('speed', '-')} | {s_phy:.1f} |")
+          f"{top or '-'} | {sole * 100:+.1f} cm | {extra.get('key', '-')} | {extra.get('slip', '-')} | {s_phy:.1f} |")
 
 
 def retarget_rows(label: str, motions: list, table: MappingTable, mesh, replayer: Replayer) -> None:
     robot = load_robot()
     variants = {
         "before": (before(table), RetargetConfig(self_collision=False)),
-        "shoulders at the robot's width only": (table, RetargetConfig(self_collision=False)),
-        "collision constraint only": (before(table), RetargetConfig()),
-        "now (both)": (table, RetargetConfig()),
+        "shoulders at the robot's width": (without_clearance(table), RetargetConfig(self_collision=False)),
+        "shoulders at the robot's width + 2 cm": (table, RetargetConfig(self_collision=False)),
+        "collision constraint alone": (before(table), RetargetConfig()),
+        "robot's width + constraint": (without_clearance(table), RetargetConfig()),
+        "now: robot's width + 2 cm + constraint": (table, RetargetConfig()),
     }
     for name, (mapping, config) in variants.items():
         ik = WholeBodyIK(robot, mapping)
-        retarget(motions[0], mapping, robot, config, ik)  # warm up
-        started = time.perf_counter()
         done = [retarget(m, mapping, robot, config, ik) for m in motions]
-        seconds = time.perf_counter() - started
-        frames = sum(d.clip.length for d in done)
         key_mean = np.average([d.quality["key_error_mean"] for d in done], weights=[d.clip.length for d in done])
         key_max = max(d.quality["key_error_max"] for d in done)
         slip = np.average([d.quality["foot_sliding"] for d in done], weights=[d.clip.length for d in done])
         judge(f"limmt {name}, {label}", [d.clip for d in done], mesh, replayer,
-              {"key": f"{key_mean * 100:.1f} / {key_max * 100:.1f} cm", "slip": f"{slip * 10:.1f} cm/s",
-               "speed": f"{frames / seconds:,.0f}"})
+              {"key": f"{key_mean * 100:.1f} / {key_max * 100:.1f} cm", "slip": f"{slip * 10:.1f} cm/s"})
 
 
 def main() -> None:
@@ -102,8 +104,8 @@ def main() -> None:
     robot = load_robot()
     replayer = Replayer(robot)
     print("| clips | any self contact | deeper than 1 cm | deepest | pairs most in contact | median lowest sole | "
-          "key-body error mean / max | planted slip | robot frames/s, one core | S_phy (limmt's Stage I) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "key-body error mean / max | planted slip | S_phy (limmt's Stage I) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as scratch:
         motions = []
         for seed in range(args.clips):

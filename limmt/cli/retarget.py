@@ -64,7 +64,9 @@ def retarget(human_store: Path, robot_name: str, store: Path, fps: float, worker
                                                       else ""), highlight=False)
         table = Table(title="retarget quality", title_justify="left")
         for header in ("figure", "unit", "p50", "p90", "max"):
-            table.add_column(header, justify="left" if header in ("figure", "unit") else "right")
+            # Names whole: a narrow terminal folds the unit column rather than cut `self_penetration_share`.
+            table.add_column(header, justify="left" if header in ("figure", "unit") else "right",
+                             no_wrap=header == "figure")
         for figure, row in summary["quality"].items():
             table.add_row(figure, row["unit"], *(f"{row[k]:.4g}" for k in ("p50", "p90", "max")))
         out.print(table)

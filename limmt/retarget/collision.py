@@ -1,13 +1,14 @@
 """Self-collision avoidance for the whole-body IK: placo's self-collision constraint over the robot's own collision
-primitives, switched on only for the body pairs that are in contact.
+primitives, on only the body pairs that are close.
 
 The geometry is the robot's MuJoCo collision model (the one Stage I replays), given to placo's Pinocchio model as
 native Coal shapes (capsules, boxes, cylinders, spheres), so the IK keeps apart exactly what the scorer would count.
 A URDF cannot carry capsules, which is why the shapes are added here rather than written into the generated URDF.
 
-Distances cost about 3 µs a geom pair per solver step, too much to pay on every frame for the few hundred pairs a
-humanoid has; so the retargeter solves a clip without the constraint first, replays it, and solves again only the
-stretches where links touch, with only the pairs that touched (see :meth:`WholeBodyIK.solve`).
+Placo computes a distance for every pair it is given at every solver step (about 3 µs a geom pair), too much to pay
+on every frame for the few hundred pairs a humanoid has; so the retargeter solves a clip without the constraint
+first, replays it, and solves again only the stretches where links touch, with only the pairs that touched (see
+:meth:`limmt.retarget.retargeter.WholeBodyIK.solve`).
 """
 
 from __future__ import annotations
@@ -28,8 +29,14 @@ _SHAPES = {
 }
 
 
+COLLISION_WEIGHT = 1e4
+"""Weight of the self-collision constraint, per m² of missing clearance: soft, so a frame whose links cannot come
+apart within the velocity limits (legs crossed deep) is solved as well as it can be instead of failing, and far above
+the targets' weights (5-100) so that otherwise it holds."""
+
+
 class CollisionAvoidance:
-    """A hard self-collision constraint in a placo solver on a chosen set of body pairs, over the robot's MuJoCo
+    """A self-collision constraint in a placo solver on a chosen set of body pairs, over the robot's MuJoCo
     collision geoms. With no pairs the constraint is out of the problem and costs nothing; a body's geoms enter
     placo's geometry model the first time one of its pairs is chosen, so distances are computed for those alone.
 
@@ -65,7 +72,7 @@ class CollisionAvoidance:
                         collision_model.addCollisionPair(pinocchio.CollisionPair(index_a, index_b))
         if pairs and self._constraint is None:
             self._constraint = self._solver.add_avoid_self_collisions_constraint()
-            self._constraint.configure("self_collisions", "hard", 1.0)
+            self._constraint.configure("self_collisions", "soft", COLLISION_WEIGHT)
             self._constraint.self_collisions_margin = self._margin
             self._constraint.self_collisions_trigger = self._trigger
         elif not pairs and self._constraint is not None:

@@ -7,7 +7,10 @@ keeps the targets reachable: limbs keep their directions and take the robot's le
 straight. The shoulders are placed by the robot's own torso (``scale: robot``): the robot's offset from the pelvis
 to each shoulder, turned as the human torso turns. A human's shoulders, scaled, sit closer together than the G1's
 (by 3.9 cm a side for LaFAN1's skeleton, 2.5 cm for the AMASS sample's body at rest), and arms chained from them
-hang inside the robot's chest. The root's target is the human root scaled by the leg ratio (robot over human
+hang inside the robot's chest. The G1's hip-roll motors also stand out further than a person's hips do, so the
+shipped tables set the shoulders a ``clearance`` of 2 cm further out still: arms hanging and swinging at the sides
+then pass the hips instead of brushing them (on scripted LaFAN1 motion 34 % of frames brushed them without it, 0.1 %
+with it, for 2 mm more key-body error). The root's target is the human root scaled by the leg ratio (robot over human
 hip-to-ankle length along the chain), which sets the robot's stride and height from the subject's; a leg scaled by
 that same ratio throughout (``scale: leg``) puts the ankle target at the scaled human ankle, so a planted foot stays
 planted.
@@ -53,11 +56,16 @@ class PositionTarget(_Strict):
                             "the orientation target of `frame` turns")
     frame: str | None = Field(None, description="with scale: robot, the body whose orientation target turns the "
                                                 "offset (e.g. the torso for the shoulders)")
+    clearance: tuple[float, float, float] = Field(
+        (0.0, 0.0, 0.0), description="with scale: robot, m added to the robot's offset, in the axes of `frame` at "
+                                     "its zero pose: moves the target, and the limb chained from it, off the body")
 
     @model_validator(mode="after")
     def _frame_with_robot_scale(self) -> PositionTarget:
         if (self.scale == "robot") != (self.frame is not None):
             raise ValueError(f"position target {self.body!r}: give `frame` exactly when scale is 'robot'")
+        if self.scale != "robot" and any(self.clearance):
+            raise ValueError(f"position target {self.body!r}: `clearance` needs scale 'robot'")
         return self
 
 

@@ -4,7 +4,10 @@ Per clip: the human joint positions are resampled to the output rate (linear in 
 orientation targets are computed for every frame at once (numpy), and placo solves a weighted IK problem per frame,
 warm-started from the previous frame, under the robot's joint-position and joint-velocity limits (the velocity limit
 applied over one output frame), with a light pull towards the zero pose so redundant joints stay put. The first
-frame is solved to convergence from the zero pose.
+frame is solved to convergence from the zero pose. A replay of the result (MuJoCo, the collision model Stage I uses)
+finds where links are pushed into each other, and those stretches are solved again with placo's self-collision
+constraint on the pairs that touched (:meth:`WholeBodyIK.solve`); the same replay gives the ground alignment and the
+quality figures.
 
 Ground alignment shifts the whole clip vertically so that the soles stand on the floor where the human stood: the
 median over frames of the lowest sole point is put at z = 0. A stance foot is the lowest point in most frames of a
@@ -131,6 +134,7 @@ def compute_targets(positions: np.ndarray, motion: HumanMotion, table: MappingTa
         start_joint = table.joint_of(target.start)
         if target.scale == "robot":
             offset = rest.rotations[target.frame].T @ (rest.positions[target.body] - rest.positions[target.start])
+            offset = offset + np.asarray(target.clearance)
             targets[target.body] = targets[target.start] + rotations[target.frame] @ offset
             continue
         if target.scale == "leg":

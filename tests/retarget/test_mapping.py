@@ -24,6 +24,7 @@ def _table(**shoulder: object) -> dict:
     ({"scale": "bone", "frame": "torso_link"}, "give `frame` exactly when scale is 'robot'"),
     ({"scale": "robot", "frame": "left_elbow_link"}, r"turns with 'left_elbow_link', which has no orientation target; "
                                                      r"choose one of \['pelvis', 'torso_link'"),
+    ({"scale": "bone", "frame": None, "clearance": (0, 0.01, 0)}, "`clearance` needs scale 'robot'"),
 ])
 def test_a_robot_scaled_target_needs_an_oriented_frame(change: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
@@ -33,12 +34,14 @@ def test_a_robot_scaled_target_needs_an_oriented_frame(change: dict, message: st
 def test_the_shipped_tables_place_the_shoulders_by_the_robots_torso() -> None:
     for skeleton in ("lafan1", "smpl"):
         shoulders = [t for t in load_mapping("g1", skeleton).positions if "shoulder" in t.body]
-        assert [(t.scale, t.frame) for t in shoulders] == [("robot", "torso_link")] * 2
+        assert [(t.scale, t.frame, t.clearance) for t in shoulders] == [("robot", "torso_link", (0, 0.02, 0)),
+                                                                       ("robot", "torso_link", (0, -0.02, 0))]
 
 
 def test_shoulder_targets_sit_at_the_robots_own_offset_turned_with_the_torso() -> None:
     """Whatever the human's shoulder width, the shoulder target is the pelvis target plus the robot's pelvis-to-shoulder
-    offset turned by the torso's orientation target; the elbow hangs from there along the human's upper arm."""
+    offset (and the table's clearance) turned by the torso's orientation target; the elbow hangs from there along the
+    human's upper arm."""
     table = load_mapping("g1", "lafan1")
     ik = WholeBodyIK(ROBOT, table)
     motion = make_human_motion(frames=40, seed=3)
@@ -46,14 +49,15 @@ def test_shoulder_targets_sit_at_the_robots_own_offset_turned_with_the_torso() -
     rest = ik.rest
     for side, joint in (("left", "LeftArm"), ("right", "RightArm")):
         body = f"{side}_shoulder_roll_link"
-        offset = rest.rotations["torso_link"].T @ (rest.positions[body] - rest.positions["pelvis"])
+        clearance = np.array([0.0, 0.02 if side == "left" else -0.02, 0.0])
+        offset = rest.rotations["torso_link"].T @ (rest.positions[body] - rest.positions["pelvis"]) + clearance
         expected = targets.positions["pelvis"] + np.einsum("tij,j->ti", targets.rotations["torso_link"], offset)
         np.testing.assert_allclose(targets.positions[body], expected, atol=1e-12)
-        # The shoulders are as far apart as the robot's, not as the scaled human's.
+        # The shoulders are as far apart as the robot's plus the clearances, not as the scaled human's.
         width = np.linalg.norm(targets.positions["left_shoulder_roll_link"]
                                - targets.positions["right_shoulder_roll_link"], axis=1)
         robot_width = rest.length("left_shoulder_roll_link", "right_shoulder_roll_link")
-        np.testing.assert_allclose(width, robot_width, atol=1e-9)
+        np.testing.assert_allclose(width, robot_width + 0.04, atol=1e-9)
         upper_arm = targets.positions[f"{side}_elbow_link"] - targets.positions[body]
         human = motion.positions[:, motion.skeleton.joints.index(joint.replace("Arm", "ForeArm"))] \
             - motion.positions[:, motion.skeleton.joints.index(joint)]

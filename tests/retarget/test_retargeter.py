@@ -147,6 +147,8 @@ def _arm_in_body(replay) -> np.ndarray:
 
 
 def test_an_arms_at_the_sides_walk_keeps_the_arms_outside_the_torso_and_hips(tmp_path: Path) -> None:
+    """The shipped table's shoulder clearance keeps hanging arms off the hips; where a table lacks it, the
+    self-collision constraint does the same."""
     from limmt.human.scripted import scripted_motion
     from limmt.robot.replay import Replayer
 
@@ -154,17 +156,22 @@ def test_an_arms_at_the_sides_walk_keeps_the_arms_outside_the_torso_and_hips(tmp
     write_bvh(path, scripted_motion(("stand", "walk", "turn", "arm_swing"), seconds_each=3.0, seed=1))
     [motion] = read_bvh(path)
     table = load_mapping("g1", motion.skeleton.name)
+    tight = table.model_copy(update={"positions": tuple(t.model_copy(update={"clearance": (0.0, 0.0, 0.0)})
+                                                        for t in table.positions)})
     replayer = Replayer(ROBOT)
-    done = retarget(motion, table, ROBOT)
-    unconstrained = retarget(motion, table, ROBOT, RetargetConfig(self_collision=False))
-    inside, before = (_arm_in_body(replayer.replay(r.clip.qpos, 30.0)) for r in (done, unconstrained))
-    assert np.mean(before > 0.005) > 0.1  # the hands hang into the hips unless kept out
-    assert np.mean(inside > 0.005) <= 0.02 and inside.max() <= 0.01, (np.mean(inside > 0.005), inside.max())
-    assert done.quality["self_penetration_share"] <= 0.02 and done.quality["self_penetration_max"] <= 0.02
-    speed = np.abs(np.diff(done.clip.qpos[:, ROOT_DIM:], axis=0)) * 30.0
-    assert (speed <= ROBOT.velocity_limits * 1.01).all()
-    # What the arms give up to stay out: the hands' targets, by a few centimetres at most on average.
-    assert done.quality["key_error_mean"] <= unconstrained.quality["key_error_mean"] + 0.01
+    runs = {"shipped": retarget(motion, table, ROBOT), "constraint": retarget(motion, tight, ROBOT),
+            "neither": retarget(motion, tight, ROBOT, RetargetConfig(self_collision=False))}
+    inside = {name: _arm_in_body(replayer.replay(r.clip.qpos, 30.0)) for name, r in runs.items()}
+    assert np.mean(inside["neither"] > 0.005) > 0.1  # the hands hang into the hips unless kept out
+    for name in ("shipped", "constraint"):
+        share, deepest = np.mean(inside[name] > 0.005), inside[name].max()
+        assert share <= 0.02 and deepest <= 0.01, (name, share, deepest)
+        done = runs[name]
+        assert done.quality["self_penetration_share"] <= 0.02 and done.quality["self_penetration_max"] <= 0.02
+        speed = np.abs(np.diff(done.clip.qpos[:, ROOT_DIM:], axis=0)) * 30.0
+        assert (speed <= ROBOT.velocity_limits * 1.01).all()
+        # What the arms give up to stay out: the hands' targets, by a few millimetres on average.
+        assert done.quality["key_error_mean"] <= runs["neither"].quality["key_error_mean"] + 0.01
 
 
 def test_retargets_stay_out_of_themselves_on_unitrees_mesh_model(shared_data: Path) -> None:

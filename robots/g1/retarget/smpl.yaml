@@ -2,6 +2,8 @@
 # built: positions chain from the pelvis, legs at the leg ratio (planted feet stay planted), arms bone by bone;
 # orientations from joint positions (pelvis from its hips and spine1, torso from the collars and neck, feet from
 # ankle→toe with the hip line), so no per-dataset quaternion offsets. Bodies follow GMR's smplx_to_g1 choice of links.
+# The shoulders sit where the robot's torso puts them, 2 cm further out (clearance), so arms hanging at the sides pass
+# the G1's hip motors.
 skeleton: smpl
 root_body: pelvis
 root_joint: pelvis
@@ -13,8 +15,10 @@ positions:
   - {body: right_knee_link, joint: right_knee, start: right_hip_roll_link, weight: 10, scale: leg}
   - {body: left_ankle_roll_link, joint: left_ankle, start: left_knee_link, weight: 50, scale: leg}
   - {body: right_ankle_roll_link, joint: right_ankle, start: right_knee_link, weight: 50, scale: leg}
-  - {body: left_shoulder_roll_link, joint: left_shoulder, start: pelvis, weight: 5, scale: robot, frame: torso_link}
-  - {body: right_shoulder_roll_link, joint: right_shoulder, start: pelvis, weight: 5, scale: robot, frame: torso_link}
+  - {body: left_shoulder_roll_link, joint: left_shoulder, start: pelvis, weight: 5,
+     scale: robot, frame: torso_link, clearance: [0, 0.02, 0]}
+  - {body: right_shoulder_roll_link, joint: right_shoulder, start: pelvis, weight: 5,
+     scale: robot, frame: torso_link, clearance: [0, -0.02, 0]}
   - {body: left_elbow_link, joint: left_elbow, start: left_shoulder_roll_link, weight: 10}
   - {body: right_elbow_link, joint: right_elbow, start: right_shoulder_roll_link, weight: 10}
   - {body: left_wrist_yaw_link, joint: left_wrist, start: left_elbow_link, weight: 10}
