@@ -19,7 +19,6 @@ MESH_MODEL = SHARED / "robots" / "g1_reference" / "g1_29dof.xml"
 SPEARMAN = 0.9
 MISSED_DEPTH = 0.01
 """m: a frame where the meshes are deeper than this while the primitives see nothing is a missed contact."""
-CLIP_STRIDE = 1  # every frame: ~19,400 frames of real motion, about 2 s of mesh collision
 ARM_PAIR = ("left_shoulder_yaw_link", "torso_link")
 
 
@@ -91,7 +90,7 @@ def test_upper_arm_in_the_chest_is_as_deep_as_the_meshes_say(ours, meshes):
 
 
 def shared_clips(data) -> dict[str, np.ndarray]:
-    """(T, nq) qpos of every G1 clip in ../shared/data, every ``CLIP_STRIDE``-th frame."""
+    """(T, nq) qpos of every G1 clip in ../shared/data, every frame (about 19,400, 2 s of mesh collision)."""
     clips = {}
     for path in sorted((data / "lafan1_g1_csv").glob("*.csv")):
         (clip,) = UnitreeCsv().read(path, ROBOT)
@@ -99,7 +98,7 @@ def shared_clips(data) -> dict[str, np.ndarray]:
     clips["holosoma"] = np.load(data / "holosoma" / "sub3_largebox_003_mj.npz")["joint_pos"]
     (clip,) = PhumaNpy().read(data / "phuma" / "kick_chunk_0000_g1.npy", ROBOT)
     clips["phuma"] = clip.qpos
-    return {name: qpos[::CLIP_STRIDE] for name, qpos in clips.items()}
+    return clips
 
 
 def test_primitives_rank_frames_as_the_meshes_do_and_miss_nothing(shared_data, ours, meshes):
