@@ -33,3 +33,19 @@ def cross_forearms(qpos: np.ndarray) -> np.ndarray:
                             ("shoulder_yaw", -0.185 * sign), ("elbow", 1.766)):
             crossed[:, joint_column(f"{side}_{name}_joint")] = value
     return crossed
+
+
+def lying_on_back(frames: int, fps: float = 30.0, *, lift: float = 0.0) -> np.ndarray:
+    """(frames, nq) qpos of the G1 lying on its back, head towards -x, legs raised 0.9 rad and waving ±0.3 rad at
+    1 Hz (each leg a half cycle apart), its back resting on the floor (the lowest point 5 mm above it), ``lift`` m
+    higher if given."""
+    from limmt.robot.replay import Replayer
+
+    t = np.arange(frames) / fps
+    qpos = np.zeros((frames, ROBOT.nq))
+    qpos[:, 3:7] = [np.cos(-np.pi / 4), 0.0, np.sin(-np.pi / 4), 0.0]  # -90 degrees about y: the chest faces up
+    for side, phase in (("left", 0.0), ("right", np.pi)):
+        qpos[:, joint_column(f"{side}_hip_pitch_joint")] = -0.9 + 0.3 * np.sin(2 * np.pi * t + phase)
+    lowest = Replayer(ROBOT).replay(qpos, fps).lowest_point
+    qpos[:, 2] += 0.005 - lowest + lift
+    return qpos

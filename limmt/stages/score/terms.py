@@ -25,23 +25,29 @@ if TYPE_CHECKING:  # a replay is handed in; importing MuJoCo here would load it 
 
 class FloatingConfig(TermConfig):
     weight: float = Field(24.19, ge=0, description="points per unit fraction of frames (paper: boundary 0.4133)")
-    contact_height: float = Field(0.05, gt=0, description="m: a foot whose lowest sole point is higher is off the "
-                                                          "floor")
+    contact_height: float = Field(0.05, gt=0, description="m: a robot whose lowest point is higher is off the floor")
     window_s: float = Field(0.5, ge=0, description="s: airborne stretches up to this long (a jump's flight) cost "
                                                    "nothing")
 
 
 class Floating(PenaltyTerm):
-    """Share of the clip spent continuously airborne: both feet above ``contact_height`` for longer than
-    ``window_s``. L = (frames in such stretches) / T."""
+    """Share of the clip spent in unsupported flight: no part of the robot (any geom that touches the floor, soles,
+    knees, hands, pelvis, back) within ``contact_height`` of the floor, for longer than ``window_s``.
+    L = (frames in such stretches) / T.
+
+    The paper measures the foot–ground distance. On whole-body motion that mistakes support for flight: lying on the
+    back with the legs raised, sitting, kneeling, crawling and hand-stands rest on other bodies (in Unitree's LaFAN1
+    falls and crawls, 53-83 % of the frames the soles called floating had a knee, hand or back on the floor). A body
+    floating above the floor has nothing near it, which the lowest point of the whole robot says as the soles do for
+    a standing one."""
 
     name = "floating"
     unit = "fraction"
-    description = "share of frames in airborne stretches longer than the window"
+    description = "share of frames in unsupported stretches (no part near the floor) longer than the window"
     Config = FloatingConfig
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
-        airborne = replay.lowest_sole > self.config.contact_height
+        airborne = replay.lowest_point > self.config.contact_height
         if not airborne.any():
             return 0.0
         # Run lengths of the airborne stretches, from the edges of the 0/1 signal.

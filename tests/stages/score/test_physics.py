@@ -13,7 +13,7 @@ from limmt.formats.clip import Clip
 from limmt.formats.synthetic import write_corpus
 from limmt.stages.score.penalty import PenaltyTerm, TermConfig
 from limmt.stages.score.physics import COLUMN_PREFIX, PhysicsConfig, PhysicsScorer
-from tests.poses import ROBOT, joint_column, standing
+from tests.poses import ROBOT, joint_column, lying_on_back, standing
 
 PAPER_WEIGHTS = {"floating": 24.19, "foot_sliding": 1.70, "penetration": 216.62, "jerk": 0.28, "velocity": 44.22,
                  "self_collision": 0.17}
@@ -67,6 +67,14 @@ def test_hovering_for_most_of_a_clip_is_dropped_with_the_reason(scorer):
     assert result["floating"] == pytest.approx(100 / 120)
     assert result["valid"] and not result["keep"]
     assert result["reason"].startswith("S_phy 79.8 < 90: floating 0.833 (-20.2)")
+
+
+def test_lying_on_the_back_with_the_legs_raised_is_kept(scorer):
+    """8 s on the back, legs raised and waving, the back on the floor (the soles-only floating of the paper scored it
+    1.0 and dropped it at S_phy 75)."""
+    result = row(scorer, lying_on_back(240))
+    assert result["floating"] <= 0.02 and result["penetration"] < 0.001
+    assert result["keep"], result["reason"]
 
 
 def test_hard_constraints_make_a_clip_invalid(scorer):

@@ -19,7 +19,7 @@ from limmt.stages.score.terms import (
     VelocityViolation,
 )
 from limmt.timeseries import resample
-from tests.poses import ROBOT, cross_forearms, joint_column, standing
+from tests.poses import ROBOT, cross_forearms, joint_column, lying_on_back, standing
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +54,15 @@ def test_a_real_jump_is_not_floating(replayer):
     replay = replayer.replay(clip.qpos, clip.fps)
     assert (replay.lowest_sole > 0.05).any()  # it does leave the floor
     assert Floating()(replay, ROBOT) == 0.0
+
+
+def test_lying_on_the_back_with_the_legs_waving_is_supported_not_floating(replayer):
+    """The soles are high up, but the back rests on the floor: support, not flight. The same pose 30 cm up is."""
+    floating = Floating()
+    on_floor = replayer.replay(lying_on_back(240), 30.0)
+    assert on_floor.sole_height.min() > 0.3  # the soles alone would call it airborne
+    assert floating(on_floor, ROBOT) == 0.0
+    assert floating(replayer.replay(lying_on_back(240, lift=0.3), 30.0), ROBOT) == 1.0
 
 
 def test_penetration_of_a_pose_sunk_2_cm(replayer):
