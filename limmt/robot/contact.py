@@ -16,6 +16,16 @@ PLANTED_VERTICAL_SPEED = 0.1
 """m/s: a sole point rising or landing faster is not planted."""
 
 
+def planted_slips(replay: Replay, contact_height: float = PLANTED_HEIGHT,
+                  max_vertical_speed: float = PLANTED_VERTICAL_SPEED) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame and foot, the horizontal slip speed of the foot's slowest planted point (m/s) and whether it has
+    one, both (T, F); see :func:`planted_slip`. Velocities are central differences over the whole replay."""
+    velocity = np.gradient(replay.sole_pos, 1.0 / replay.fps, axis=0)  # (T, F, S, 3) m/s
+    planted = (replay.sole_bottom < contact_height) & (np.abs(velocity[..., 2]) < max_vertical_speed)
+    slip = np.where(planted, np.hypot(velocity[..., 0], velocity[..., 1]), np.inf).min(axis=2)  # (T, F)
+    return slip, planted.any(axis=2)
+
+
 def planted_slip(replay: Replay, contact_height: float = PLANTED_HEIGHT,
                  max_vertical_speed: float = PLANTED_VERTICAL_SPEED) -> float:
     """The median horizontal slip speed of planted feet, m/s; 0 when no foot is ever planted.
@@ -27,13 +37,8 @@ def planted_slip(replay: Replay, contact_height: float = PLANTED_HEIGHT,
     """
     if replay.length < 2:
         return 0.0
-    velocity = np.gradient(replay.sole_pos, 1.0 / replay.fps, axis=0)  # (T, F, S, 3) m/s
-    planted = (replay.sole_bottom < contact_height) & (np.abs(velocity[..., 2]) < max_vertical_speed)
-    slip = np.where(planted, np.hypot(velocity[..., 0], velocity[..., 1]), np.inf).min(axis=2)  # (T, F)
-    standing = planted.any(axis=2)
-    if not standing.any():
-        return 0.0
-    return float(np.median(slip[standing]))
+    slip, standing = planted_slips(replay, contact_height, max_vertical_speed)
+    return float(np.median(slip[standing])) if standing.any() else 0.0
 
 
 def mean_floor_penetration(replay: Replay) -> float:

@@ -76,6 +76,18 @@ class Replay:
         return dataclasses.replace(self, body_pos=self.body_pos + up, foot_pos=self.foot_pos + up,
                                    sole_pos=self.sole_pos + up, lowest_point=self.lowest_point + height)
 
+    def window(self, start: int, stop: int) -> Replay:
+        """Frames ``start`` to ``stop`` (exclusive) of this replay, as a replay of their own: self contacts
+        renumbered from 0, joint derivatives as the whole clip had them."""
+        rows = self.self_contacts
+        contacts = rows[(rows[:, 0] >= start) & (rows[:, 0] < stop)].copy()
+        contacts[:, 0] -= start
+        part = slice(start, stop)
+        return dataclasses.replace(
+            self, body_pos=self.body_pos[part], foot_pos=self.foot_pos[part], sole_pos=self.sole_pos[part],
+            lowest_point=self.lowest_point[part], self_penetration=self.self_penetration[part], self_contacts=contacts,
+            joint_pos=self.joint_pos[part], joint_vel=self.joint_vel[part], joint_acc=self.joint_acc[part])
+
     @property
     def sole_bottom(self) -> np.ndarray:
         """(T, F, S) height above the floor of the bottom of each sole sphere."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, ClassVar
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from limmt.robot.spec import RobotSpec
@@ -50,3 +51,8 @@ class PenaltyTerm(ABC):
     @abstractmethod
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
         """The penalty of one replayed clip."""
+
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
+        """(W,) the penalty of each window of ``length`` frames from ``starts`` (W,), each taken as a clip of its
+        own (``replay.window``). A term that can reduce all windows at once overrides this; it must agree."""
+        return np.array([self(replay.window(int(start), int(start) + length), robot) for start in starts])

@@ -5,11 +5,17 @@ Columns: ``scores/physics/<term>`` for every registered term (in the term's unit
 (role ``score``), ``scores/physics/valid`` (passed the hard constraints; role ``valid``), ``scores/physics/keep``
 (valid and S_phy ≥ threshold; role ``keep``) and ``scores/physics/reason`` (why a clip was dropped, empty when kept;
 role ``reason``).
+
+Every term is also computed over sliding windows of the clip (4 s every 1 s by default), each scored as a clip of its
+own: ``scores/physics/worst_window_s_phy`` and ``worst_window_start_s`` (s) say which stretch is worst. The paper
+scores seconds-long AMASS clips and 576-frame LaFAN1 cuts; over a long clip the mean dilutes a bad stretch (20 s of
+hovering in a 261 s walk costs the clip 3.5 points), which the worst window shows. ``keep_rule: window`` drops a
+clip whose worst window is below the threshold, and its reason names that window.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from pydantic import (
@@ -34,7 +40,7 @@ from limmt.stages.score.scorer import Scorer
 from limmt.stages.score.terms import VelocityViolation
 
 if TYPE_CHECKING:
-    from limmt.robot.replay import Replayer
+    from limmt.robot.replay import Replay, Replayer
 
 COLUMN_PREFIX = "scores/physics/"
 FAILED = "error:"
@@ -46,14 +52,28 @@ def registered_terms(registry: Registry | None = None) -> dict[str, type[Penalty
     return {component.name: component.obj for component in (registry or get_registry()).components("penalties")}
 
 
+class WindowConfig(BaseModel):
+    """The sliding windows every term is also computed over."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    length_s: float = Field(4.0, gt=0, description="s: window length (PHUMA filters 4 s chunks)")
+    stride_s: float = Field(1.0, gt=0, description="s: from one window's start to the next")
+
+
 class PhysicsConfig(BaseModel):
-    """Settings of the physics scorer; every default is the paper's."""
+    """Settings of the physics scorer; every default is the paper's (the windows are limmt's addition)."""
 
     model_config = ConfigDict(extra="forbid")
 
     threshold: float = Field(90.0, description="keep clips with S_phy at or above this")
     min_duration_s: float = Field(0.5, ge=0, description="s: shorter clips are invalid")
     velocity_margin: float = Field(0.05, ge=0, description="rad/s: a larger velocity violation makes a clip invalid")
+    windows: WindowConfig = Field(default_factory=WindowConfig, description="sliding windows, scored as clips of "
+                                                                            "their own (worst_window_s_phy)")
+    keep_rule: Literal["clip", "window"] = Field(
+        "clip", description="clip: keep on the clip's S_phy (the paper's rule); window: every window must also reach "
+                            "the threshold, so a bad stretch of a long clip drops it")
     terms: dict[str, dict[str, Any]] = Field(
         default_factory=dict, validate_default=True,
         description="per penalty term, its settings (weight and the term's own); terms not given keep their "
@@ -83,6 +103,12 @@ class PhysicsConfig(BaseModel):
         known = registered_terms((info.context or {}).get("registry"))
         self._term_classes = {name: known[name] for name in self.terms}
         return self
+
+
+def _costs(values: dict[str, float], losses: dict[str, float]) -> str:
+    """The three largest losses, as ``name value (-points)``, leaving out those under 0.05 points (printed as 0.0)."""
+    worst = sorted((loss, name) for name, loss in losses.items() if loss >= 0.05)[::-1][:3]
+    return ", ".join(f"{name} {values[name]:.3g} (-{loss:.1f})" for loss, name in worst)
 
 
 def _settings_error(message: str) -> PydanticCustomError:
@@ -123,15 +149,37 @@ class PhysicsScorer(Scorer):
 
     def columns(self) -> dict[str, type]:
         terms = {COLUMN_PREFIX + term.name: float for term in self.terms}
-        return {**terms, COLUMN_PREFIX + "s_phy": float, COLUMN_PREFIX + "valid": bool, COLUMN_PREFIX + "keep": bool,
-                COLUMN_PREFIX + "reason": str}
+        return {**terms, COLUMN_PREFIX + "s_phy": float, COLUMN_PREFIX + "worst_window_s_phy": float,
+                COLUMN_PREFIX + "worst_window_start_s": float, COLUMN_PREFIX + "valid": bool,
+                COLUMN_PREFIX + "keep": bool, COLUMN_PREFIX + "reason": str}
+
+    def _weigh(self, replay: Replay) -> tuple[dict[str, float], dict[str, float], float]:
+        """Every term's value and loss on ``replay``, and S_phy."""
+        values = {term.name: term(replay, self.robot) for term in self.terms}
+        losses = {term.name: term.weight * values[term.name] for term in self.terms}
+        return values, losses, 100.0 - sum(losses.values())
+
+    def window_starts(self, frames: int, fps: float) -> np.ndarray:
+        """The first frame of each window over a clip of ``frames`` at ``fps``: every stride, the last one flush with
+        the clip's end so that every frame is in a window; one window, the clip, when it is shorter than a window."""
+        length = max(1, round(self.config.windows.length_s * fps))
+        if frames <= length:
+            return np.zeros(1, dtype=np.int64)
+        starts = np.arange(0, frames - length + 1, max(1, round(self.config.windows.stride_s * fps)))
+        return starts if starts[-1] == frames - length else np.append(starts, frames - length)
 
     def score(self, clip: Clip) -> dict[str, Any]:
         config = self.config
         replay = self.replayer.replay(clip.qpos, clip.fps)
-        values = {term.name: term(replay, self.robot) for term in self.terms}
-        losses = {term.name: term.weight * values[term.name] for term in self.terms}
-        s_phy = 100.0 - sum(losses.values())
+        values, losses, s_phy = self._weigh(replay)
+        length = max(1, round(config.windows.length_s * clip.fps))
+        starts = self.window_starts(clip.length, clip.fps)
+        window_values = {term.name: term.windows(replay, self.robot, starts, length) for term in self.terms}
+        window_s_phy = 100.0 - sum(term.weight * window_values[term.name] for term in self.terms)
+        worst = int(np.argmin(window_s_phy))
+        worst_s_phy, worst_start = float(window_s_phy[worst]), int(starts[worst])
+        worst_values = {name: float(value[worst]) for name, value in window_values.items()}
+        worst_losses = {term.name: term.weight * worst_values[term.name] for term in self.terms}
         problems = []
         duration = clip.length / clip.fps
         if duration < config.min_duration_s:
@@ -141,14 +189,18 @@ class PhysicsScorer(Scorer):
             problems.append(f"velocity violation {velocity:.3f} rad/s > {config.velocity_margin:g} rad/s")
         valid = not problems
         if valid and s_phy < config.threshold:
-            worst = sorted((loss, name) for name, loss in losses.items() if loss > 0)[::-1][:3]
-            costs = ", ".join(f"{name} {values[name]:.3g} (-{loss:.1f})" for loss, name in worst)
-            problems.append(f"S_phy {s_phy:.1f} < {config.threshold:g}: {costs}")
+            problems.append(f"S_phy {s_phy:.1f} < {config.threshold:g}: {_costs(values, losses)}")
+        elif valid and config.keep_rule == "window" and worst_s_phy < config.threshold:
+            start_s = worst_start / clip.fps
+            problems.append(f"window {start_s:.1f}-{start_s + length / clip.fps:.1f} s: S_phy {worst_s_phy:.1f} < "
+                            f"{config.threshold:g}: {_costs(worst_values, worst_losses)}")
         row: dict[str, Any] = {COLUMN_PREFIX + name: value for name, value in values.items()}
         row.update({
             COLUMN_PREFIX + "s_phy": s_phy,
+            COLUMN_PREFIX + "worst_window_s_phy": worst_s_phy,
+            COLUMN_PREFIX + "worst_window_start_s": worst_start / clip.fps,
             COLUMN_PREFIX + "valid": valid,
-            COLUMN_PREFIX + "keep": valid and s_phy >= config.threshold,
+            COLUMN_PREFIX + "keep": valid and not problems,
             COLUMN_PREFIX + "reason": "; ".join(problems),
         })
         return row

@@ -14,13 +14,26 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydantic import Field
 
-from limmt.robot.contact import PLANTED_HEIGHT, PLANTED_VERTICAL_SPEED, mean_floor_penetration, planted_slip
+from limmt.robot.contact import (
+    PLANTED_HEIGHT,
+    PLANTED_VERTICAL_SPEED,
+    mean_floor_penetration,
+    planted_slip,
+    planted_slips,
+)
 from limmt.robot.spec import RobotSpec
 from limmt.stages.score.penalty import PenaltyTerm, TermConfig
 from limmt.timeseries import resample
 
 if TYPE_CHECKING:  # a replay is handed in; importing MuJoCo here would load it for `limmt --help`
     from limmt.robot.replay import Replay
+
+
+def window_means(per_frame: np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
+    """(W,) the mean of (T,) ``per_frame`` over each window of ``length`` frames from ``starts`` (W,)."""
+    total = np.concatenate([[0.0], np.cumsum(per_frame, dtype=np.float64)])
+    stops = np.minimum(starts + length, per_frame.size)
+    return (total[stops] - total[starts]) / np.maximum(stops - starts, 1)
 
 
 class FloatingConfig(TermConfig):
@@ -47,15 +60,19 @@ class Floating(PenaltyTerm):
     Config = FloatingConfig
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
+        return float(self.windows(replay, robot, np.zeros(1, dtype=np.int64), replay.length)[0])
+
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
         airborne = replay.lowest_point > self.config.contact_height
         if not airborne.any():
-            return 0.0
-        # Run lengths of the airborne stretches, from the edges of the 0/1 signal.
+            return np.zeros(starts.size)
+        # The airborne stretches, from the edges of the 0/1 signal, cut to each window: (W, runs) lengths inside.
         edges = np.diff(np.concatenate([[0], airborne.astype(np.int8), [0]]))
-        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-        lengths = stops - starts
-        long_runs = lengths > self.config.window_s * replay.fps
-        return float(lengths[long_runs].sum() / replay.length)
+        run_starts, run_stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        stops = np.minimum(starts + length, replay.length)
+        inside = (np.minimum(run_stops[None], stops[:, None]) - np.maximum(run_starts[None], starts[:, None])).clip(0)
+        long_runs = np.where(inside > self.config.window_s * replay.fps, inside, 0)
+        return long_runs.sum(axis=1) / (stops - starts)
 
 
 class PenetrationConfig(TermConfig):
@@ -72,6 +89,9 @@ class Penetration(PenaltyTerm):
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
         return mean_floor_penetration(replay)
+
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
+        return window_means(replay.floor_penetration, starts, length)
 
 
 class VelocityConfig(TermConfig):
@@ -92,6 +112,14 @@ class VelocityViolation(PenaltyTerm):
         excess = np.abs(replay.joint_vel) - robot.velocity_limits
         over = excess > 0
         return float(excess[over].mean()) if over.any() else 0.0
+
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
+        excess = np.abs(replay.joint_vel) - robot.velocity_limits
+        over = excess > 0
+        # Window sums of the excess and of the samples over, from the per-frame ones.
+        total = window_means(np.where(over, excess, 0.0).sum(axis=1), starts, length)
+        count = window_means(over.sum(axis=1).astype(np.float64), starts, length)
+        return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
 
 
 class FootSlidingConfig(TermConfig):
@@ -123,6 +151,20 @@ class FootSliding(PenaltyTerm):
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
         return planted_slip(replay, self.config.contact_height, self.config.max_vertical_speed) * 10.0
 
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
+        """The median slip of each window over its own (frame, foot) pairs, velocities taken over the whole clip."""
+        if replay.length < 2:
+            return np.zeros(starts.size)
+        slip, standing = planted_slips(replay, self.config.contact_height, self.config.max_vertical_speed)
+        frames = np.minimum(starts[:, None] + np.arange(min(length, replay.length)), replay.length - 1)  # (W, L)
+        # Each window's planted slips first in its sorted row (the others are inf): the median is their middle.
+        values = np.sort(np.where(standing, slip, np.inf)[frames].reshape(starts.size, -1), axis=1)
+        count = standing[frames].reshape(starts.size, -1).sum(axis=1)
+        rows = np.arange(starts.size)
+        some = np.maximum(count, 1)
+        middle = (values[rows, (some - 1) // 2] + values[rows, some // 2]) / 2
+        return np.where(count > 0, middle, 0.0) * 10.0
+
 
 class SelfCollisionConfig(TermConfig):
     weight: float = Field(0.17, ge=0, description="points per cm (paper: boundary 5.8343)")
@@ -142,6 +184,9 @@ class SelfCollision(PenaltyTerm):
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
         return float(replay.self_penetration.mean() * 100.0)
+
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
+        return window_means(replay.self_penetration, starts, length) * 100.0
 
 
 class JerkConfig(TermConfig):
@@ -172,6 +217,22 @@ class Jerk(PenaltyTerm):
         if joints.shape[0] < 4:
             return 0.0
         return float(np.abs(np.diff(joints, 3, axis=0)).mean() * rate**3 / 100.0)
+
+    def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
+        """Each window's mean over the third differences of the whole clip's resampled tracks that lie within it."""
+        rate = self.config.rate_hz
+        joints = resample(replay.joint_pos, replay.fps, rate)
+        if joints.shape[0] < 4:
+            return np.zeros(starts.size)
+        jerk = np.abs(np.diff(joints, 3, axis=0)).mean(axis=1) * rate**3 / 100.0  # (T'-3,): samples k..k+3
+        # A difference lies within the window when its four samples do: sample times k/rate in [start, stop) / fps.
+        first = np.ceil(starts * rate / replay.fps - 1e-9).astype(np.int64)
+        last = np.floor((np.minimum(starts + length, replay.length) - 1) * rate / replay.fps + 1e-9).astype(np.int64)
+        count = np.clip(last - first - 2, 0, None)
+        total = np.concatenate([[0.0], np.cumsum(jerk)])
+        begin = np.clip(first, 0, jerk.size)
+        sums = total[np.clip(begin + count, 0, jerk.size)] - total[begin]
+        return np.divide(sums, count, out=np.zeros(starts.size), where=count > 0)
 
 
 BUILTIN_TERMS = (Floating, Penetration, VelocityViolation, FootSliding, SelfCollision, Jerk)

@@ -44,7 +44,9 @@ def test_a_still_standing_clip_is_kept_with_a_full_score(scorer):
     result = row(scorer, standing(60))
     assert result["valid"] and result["keep"] and result["reason"] == ""
     assert result["s_phy"] == pytest.approx(100.0, abs=0.01)
-    assert set(result) == {*PAPER_WEIGHTS, "s_phy", "valid", "keep", "reason"}
+    assert set(result) == {*PAPER_WEIGHTS, "s_phy", "worst_window_s_phy", "worst_window_start_s", "valid", "keep",
+                           "reason"}
+    assert result["worst_window_s_phy"] == pytest.approx(100.0, abs=0.01)
     assert PhysicsScorer.roles == {"keep": COLUMN_PREFIX + "keep", "valid": COLUMN_PREFIX + "valid",
                                    "score": COLUMN_PREFIX + "s_phy", "reason": COLUMN_PREFIX + "reason"}
 
@@ -75,6 +77,28 @@ def test_lying_on_the_back_with_the_legs_raised_is_kept(scorer):
     result = row(scorer, lying_on_back(240))
     assert result["floating"] <= 0.02 and result["penetration"] < 0.001
     assert result["keep"], result["reason"]
+
+
+def test_windows_cover_every_frame_and_the_last_is_flush_with_the_end(scorer):
+    assert scorer.window_starts(30 * 10, 30.0).tolist() == [0, 30, 60, 90, 120, 150, 180]
+    assert scorer.window_starts(30 * 10 + 7, 30.0).tolist() == [0, 30, 60, 90, 120, 150, 180, 187]
+    assert scorer.window_starts(50, 30.0).tolist() == [0]  # shorter than a window: the clip is its window
+
+
+def test_the_worst_window_is_the_bad_stretch_and_decides_under_the_window_rule(scorer):
+    """A 2 s hover in the middle of 20 s of standing: the clip mean dilutes it, the worst window does not."""
+    qpos = standing(600)
+    qpos[300:360, 2] += 0.3
+    result = row(scorer, qpos)
+    assert result["floating"] == pytest.approx(60 / 600) and result["keep"]
+    assert result["worst_window_s_phy"] == pytest.approx(100 - 24.19 * 60 / 120, abs=0.01)
+    assert 7.0 <= result["worst_window_start_s"] <= 10.0  # a window that holds all 2 s of it
+    strict = PhysicsScorer(PhysicsConfig(keep_rule="window"))
+    dropped = row(strict, qpos)
+    assert not dropped["keep"] and dropped["valid"]
+    start = dropped["worst_window_start_s"]
+    assert dropped["reason"] == f"window {start:.1f}-{start + 4:.1f} s: S_phy 87.9 < 90: floating 0.5 (-12.1)"
+    assert row(strict, standing(600))["keep"]
 
 
 def test_hard_constraints_make_a_clip_invalid(scorer):
@@ -178,3 +202,23 @@ def test_the_synthetic_corpus_drops_artifacts_and_keeps_clean_clips(tmp_path, ca
         print(f"\n  synth 1000 seed 1: {dropped:.1%} of {(~clean).sum()} clips with an artifact dropped, "
               f"{kept:.1%} of {clean.sum()} clean clips kept")
     assert dropped >= 0.95 and kept >= 0.95
+
+
+def test_a_bad_stretch_of_a_long_real_clip_drops_it_under_the_window_rule(shared_data):
+    """Unitree's 261 s walk with 20 s lifted 15 cm, or 30 s sunk 8 cm: the clip's mean keeps both (the paper's rule),
+    the worst window sees the stretch, and ``keep_rule: window`` drops them while the walk itself stays."""
+    from limmt.formats.unitree_csv import UnitreeCsv
+
+    [walk] = UnitreeCsv().read(shared_data / "lafan1_g1_csv" / "walk1_subject1.csv", ROBOT)
+    qpos = walk.qpos.astype(np.float64)
+    hover, sink = qpos.copy(), qpos.copy()
+    hover[3000:3600, 2] += 0.15
+    sink[4500:5400, 2] -= 0.08
+    paper, strict = PhysicsScorer(), PhysicsScorer(PhysicsConfig(keep_rule="window"))
+    assert row(strict, qpos)["keep"]
+    for name, bad, (first, last) in (("hover", hover, (100.0, 120.0)), ("sink", sink, (150.0, 180.0))):
+        clip_rule, window_rule = row(paper, bad), row(strict, bad)
+        assert clip_rule["keep"] and clip_rule["s_phy"] >= 90, name
+        assert window_rule["worst_window_s_phy"] < 90 and not window_rule["keep"], name
+        assert first - 4 <= window_rule["worst_window_start_s"] <= last, name
+        assert window_rule["reason"].startswith("window "), name

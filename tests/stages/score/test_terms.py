@@ -164,3 +164,24 @@ def test_jerk_of_noise_does_not_depend_on_the_recording_rate(replayer):
     assert jerk_120 == pytest.approx(jerk_30, rel=1e-6)
     # White noise of σ: the third difference has standard deviation √20·σ, mean magnitude √(2/π)·√20·σ.
     assert jerk_30 * 100 == pytest.approx(np.sqrt(2 / np.pi) * np.sqrt(20) * 0.01 * 30.0**3, rel=0.05)
+
+
+@pytest.mark.parametrize("artifact", ["floating", "penetration", "foot_sliding", "jitter", "none"])
+def test_every_term_scores_its_windows_as_it_scores_clips(replayer, artifact):
+    """A term's vectorised windows agree with the term of each window cut out as a clip of its own: exactly where the
+    term reads per-frame values, and to the edge frames (whose derivatives the whole clip gives) for the others."""
+    from limmt.stages.score.penalty import PenaltyTerm
+
+    clip = Synthesizer().clip(7, 0, behaviour="walk", artifact=artifact).clip
+    replay = replayer.replay(clip.qpos, clip.fps)
+    length = 60
+    starts = np.append(np.arange(0, replay.length - length + 1, 25), replay.length - length)
+    for term in (Floating(), Penetration(), VelocityViolation(), FootSliding(), SelfCollision(), Jerk()):
+        whole = term.windows(replay, ROBOT, np.zeros(1, dtype=np.int64), replay.length)
+        assert whole[0] == pytest.approx(term(replay, ROBOT), rel=1e-9, abs=1e-12), term.name
+        fast = term.windows(replay, ROBOT, starts, length)
+        cut = PenaltyTerm.windows(term, replay, ROBOT, starts, length)
+        if term.name in ("foot_sliding", "jerk"):
+            np.testing.assert_allclose(fast, cut, rtol=0.15, atol=0.05, err_msg=term.name)
+        else:
+            np.testing.assert_allclose(fast, cut, rtol=1e-9, atol=1e-12, err_msg=term.name)
