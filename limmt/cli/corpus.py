@@ -1,4 +1,5 @@
-"""``limmt corpus``: create, inspect and check corpus stores (import, synth, info, ls, validate, show, export)."""
+"""``limmt corpus``: create, inspect and check corpus stores (import, synth, segment, info, ls, validate, show,
+export)."""
 
 from __future__ import annotations
 
@@ -104,6 +105,35 @@ def corpus_synth(clips: int, seed: int, store: Path, fps: float, artifact_share:
         written = write_corpus(store, clips, seed, fps=fps, artifact_share=artifact_share, provenance=provenance(),
                                on_clip=lambda done: progress.update(task, completed=done))
     err.print(f"Wrote {written.n_clips} synthetic clips ({written.n_frames} frames) to {store}", highlight=False)
+
+
+@corpus.command("segment")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--frames", type=click.IntRange(min=1), required=True,
+              help="Frames per segment (the paper's LaFAN1 clips: 576 at 30 fps; PHUMA's chunks: 4 s).")
+@click.option("--overlap", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Frames each segment shares with the one before.")
+@click.option("--min-frames", type=click.IntRange(min=1),
+              help="Keep a clip's last, shorter segment when it has this many frames [default: half of --frames].")
+@click.option("--out", "out_store", required=True, type=click.Path(path_type=Path),
+              help="The segment store to create.")
+@json_option
+def corpus_segment(store: Path, frames: int, overlap: int, min_frames: int | None, out_store: Path,
+                   json_: bool) -> None:
+    """Cut every clip of STORE into segments of --frames frames, as a new store whose clips are the segments. Its
+    frames are a link to STORE's (nothing is copied); each segment records its parent (clips/parent, the parent's
+    clip_id) and its first frame there (clips/parent_start). Score, select and export it like any store."""
+    from limmt.formats.segments import segment_corpus
+
+    made = segment_corpus(_open(store), out_store, frames, overlap=overlap, min_frames=min_frames,
+                          provenance=provenance())
+    summary = {"store": str(out_store), "of": str(store), "segments": made.n_clips,
+               "frames": int(made.clip_column("length").sum())}
+    if json_:
+        print_json(summary)
+        return
+    err.print(f"Wrote {made.n_clips:,} segments ({summary['frames']:,} frames, shared with {store}) to {out_store}",
+              highlight=False)
 
 
 @corpus.command("info")

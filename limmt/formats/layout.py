@@ -56,10 +56,20 @@ HUMAN_JOINT_WIDTH = 7
 """Columns per joint in ``frames/joints``: position x,y,z then quaternion w,x,y,z."""
 
 
-def clip_columns(kind: str) -> dict[str, tuple[Any, tuple[int, ...]]]:
-    """The ``clips/`` columns of a store of ``kind``: name -> (dtype, shape of one row)."""
+SEGMENT_COLUMNS: dict[str, Any] = {"parent": STRING, "parent_start": np.int64}
+"""The further ``clips/`` columns of a segment store (:mod:`limmt.formats.segments`), each (N,): the parent clip's
+clip_id and the segment's first frame in it."""
+
+
+def clip_columns(kind: str, *, segments: bool = False) -> dict[str, tuple[Any, tuple[int, ...]]]:
+    """The ``clips/`` columns of a store of ``kind`` (a segment store's when ``segments``): name -> (dtype, shape of
+    one row)."""
     columns = {name: (dtype, ()) for name, dtype in CLIP_COLUMNS.items()}
-    return {**columns, **HUMAN_COLUMNS} if kind == "human" else columns
+    if kind == "human":
+        columns.update(HUMAN_COLUMNS)
+    if segments:
+        columns.update({name: (dtype, ()) for name, dtype in SEGMENT_COLUMNS.items()})
+    return columns
 
 
 # LZ4 rather than zstd: on real G1 motion (the LaFAN1 retargets; float32 with noisy low mantissa bits) zstd stored

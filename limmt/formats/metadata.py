@@ -202,6 +202,11 @@ class CorpusMetadata:
         """``robot`` or ``human``: what the store's frames hold."""
         return str(self._attrs["kind"])
 
+    @property
+    def is_segments(self) -> bool:
+        """Whether the clips are segments of another store's (``clips/parent``, ``clips/parent_start``)."""
+        return "segments_of" in self._attrs
+
     def _require_kind(self, kind: str) -> None:
         if self.kind == kind:
             return

@@ -17,9 +17,9 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     """Every problem found, as one sentence each; an empty list means the store is sound.
 
     Checks the robot and joint count (a robot store) or the skeleton and the frames' width of 7 per joint (a human
-    store), the clip table (column lengths, contiguous starts, positive lengths and fps, unique ids; a human store's
-    heights and betas), every frame (finite values, unit root or joint quaternions) and the derived columns and
-    selections.
+    store), the clip table (column lengths, contiguous starts (a segment store's: within the shared frames), positive
+    lengths and fps, unique ids; a human store's heights and betas), every frame (finite values, unit root or joint
+    quaternions) and the derived columns and selections.
     """
     n_clips, n_frames = corpus.n_clips, corpus.n_frames
     root = corpus._root  # noqa: SLF001 - validation inspects the raw arrays on purpose
@@ -27,7 +27,7 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     problems = _check_robot(corpus) if corpus.kind == "robot" else _check_skeleton(corpus)
     if frames.shape[0] < n_frames:
         problems.append(f"the store says {n_frames} frames but {frames_path} holds only {frames.shape[0]}")
-    for name, (_, row) in clip_columns(corpus.kind).items():
+    for name, (_, row) in clip_columns(corpus.kind, segments=corpus.is_segments).items():
         shape = root[f"clips/{name}"].shape
         if shape[0] < n_clips:
             problems.append(f"clips/{name} has {shape[0]} rows for {n_clips} clips")
@@ -38,9 +38,12 @@ def validate_corpus(corpus: Corpus) -> list[str]:
 
     starts, lengths = corpus.clip_column("start"), corpus.clip_column("length")
     fps, names = corpus.clip_column("fps"), corpus.clip_column("name")
-    expected = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if n_clips else starts
-    checks = [("length is not positive", lengths <= 0), ("fps is not positive", ~(fps > 0)),
-              ("start does not follow the previous clip", starts != expected)]
+    checks = [("length is not positive", lengths <= 0), ("fps is not positive", ~(fps > 0))]
+    if corpus.is_segments:  # stretches of the parent's clips, in its frames: they may overlap and leave gaps
+        checks.append(("lies outside the frames", (starts < 0) | (starts + lengths > n_frames)))
+    else:
+        expected = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if n_clips else starts
+        checks.append(("start does not follow the previous clip", starts != expected))
     if corpus.kind == "human":
         height = corpus.clip_column("height")
         checks += [("height is neither positive nor unknown (NaN)", ~((height > 0) | np.isnan(height))),
@@ -48,7 +51,7 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     for what, bad in checks:
         for i in np.flatnonzero(bad)[:5]:
             problems.append(f"clip {i} ({names[i]}): {what}")
-    if n_clips and int(lengths.sum()) != n_frames:
+    if n_clips and not corpus.is_segments and int(lengths.sum()) != n_frames:
         problems.append(f"clip lengths sum to {int(lengths.sum())}, the store says {n_frames} frames")
     ids, counts = np.unique(corpus.clip_column("clip_id"), return_counts=True)
     for clip_id in ids[counts > 1][:5]:

@@ -457,3 +457,20 @@ def test_body_model_gives_each_subject_its_own_shape(tmp_path):
         clip = Corpus.open(tmp_path / f"{label}.zarr").read_human(0)
         legs[label] = np.linalg.norm(clip.positions[0, SMPL.index("left_ankle")] - clip.positions[0, 0])
     assert legs["model"] > legs["mean"] + 0.09
+
+
+def test_corpus_segment_writes_a_store_of_segments_and_lists_their_parents(tmp_path):
+    parent = tmp_path / "p.zarr"
+    assert run("corpus", "synth", "--clips", 3, "--seed", 1, "--out", parent).exit_code == 0
+    result = run("corpus", "segment", parent, "--frames", 100, "--overlap", 20, "--out", tmp_path / "s.zarr", "--json")
+    assert result.exit_code == 0
+    summary = json.loads(result.output)
+    segments = Corpus.open(tmp_path / "s.zarr")
+    assert summary["segments"] == segments.n_clips > 3
+    assert summary["frames"] == int(segments.clip_column("length").sum())
+    listed = json.loads(run("corpus", "ls", tmp_path / "s.zarr", "--json").output)
+    assert listed[1]["parent"] == Corpus.open(parent).clip_column("clip_id")[0] and listed[1]["parent_start"] == 80
+    assert "sound" in run("corpus", "validate", tmp_path / "s.zarr").output
+    refused = CliRunner().invoke(cli, ["corpus", "segment", str(parent), "--frames", "100", "--overlap", "100",
+                                       "--out", str(tmp_path / "t.zarr")])
+    assert refused.exit_code != 0 and "overlap must be at least 0 and below frames=100, got 100" in refused.output
