@@ -1,4 +1,4 @@
-"""``limmt corpus``: create, inspect and check corpus stores (import, synth, segment, info, ls, validate, show,
+"""``limmt corpus``: create, inspect and check corpus stores (import, synth, segment, trim, info, ls, validate, show,
 export)."""
 
 from __future__ import annotations
@@ -134,6 +134,32 @@ def corpus_segment(store: Path, frames: int, overlap: int, min_frames: int | Non
         return
     err.print(f"Wrote {made.n_clips:,} segments ({summary['frames']:,} frames, shared with {store}) to {out_store}",
               highlight=False)
+
+
+@corpus.command("trim")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--out", "out_store", required=True, type=click.Path(path_type=Path), help="The store to create.")
+@click.option("--min-frames", type=click.IntRange(min=1),
+              help="Keep a good stretch with at least this many frames [default: one window, 4 s].")
+@json_option
+def corpus_trim(store: Path, out_store: Path, min_frames: int | None, json_: bool) -> None:
+    """Cut STORE's clips where the physics scorer's 4 s windows fall below its threshold, and keep the good
+    stretches as the clips of a new store (its frames a link to STORE's; clips/parent and clips/parent_start say
+    where each came from). A clip with no failing window comes through whole."""
+    from limmt.stages.score.trim import trim_corpus
+
+    parent = _open(store)
+    with progress_bar("[bold]Trimming") as progress:
+        task = progress.add_task("", total=parent.n_clips)
+        made = trim_corpus(parent, out_store, min_frames=min_frames, provenance=provenance(),
+                           on_clip=lambda done: progress.update(task, completed=done))
+    summary = {"store": str(out_store), "of": str(store), "clips": parent.n_clips, "stretches": made.n_clips,
+               "frames": int(made.clip_column("length").sum()), "of_frames": parent.n_frames}
+    if json_:
+        print_json(summary)
+        return
+    err.print(f"Kept {made.n_clips:,} stretches ({summary['frames']:,} of {parent.n_frames:,} frames) of "
+              f"{parent.n_clips:,} clips in {out_store}", highlight=False)
 
 
 @corpus.command("info")

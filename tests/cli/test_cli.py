@@ -474,3 +474,18 @@ def test_corpus_segment_writes_a_store_of_segments_and_lists_their_parents(tmp_p
     refused = CliRunner().invoke(cli, ["corpus", "segment", str(parent), "--frames", "100", "--overlap", "100",
                                        "--out", str(tmp_path / "t.zarr")])
     assert refused.exit_code != 0 and "overlap must be at least 0 and below frames=100, got 100" in refused.output
+
+
+def test_corpus_trim_keeps_the_good_stretches(tmp_path):
+    from limmt.formats.clip import Clip
+    from tests.poses import ROBOT, standing
+
+    qpos = standing(900)
+    qpos[400:520, 2] += 0.3
+    store = Corpus.create(tmp_path / "c.zarr", ROBOT)
+    with store.writer() as writer:
+        writer.append(Clip(name="hover", fps=30.0, qpos=qpos, source="test"))
+    result = run("corpus", "trim", tmp_path / "c.zarr", "--out", tmp_path / "t.zarr", "--json")
+    assert result.exit_code == 0
+    summary = json.loads(result.output)
+    assert summary["stretches"] == 2 and summary["frames"] < 900 and summary["of_frames"] == 900
