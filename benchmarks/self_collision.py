@@ -43,16 +43,16 @@ SHARED = Path(__file__).resolve().parents[2] / "shared"
 REFERENCE = SHARED / "robots" / "g1_reference" / "g1_29dof.xml"
 
 
-def before(table: MappingTable) -> MappingTable:
-    """The table as it was before issue 15: every arm target chained bone by bone from the human's shoulder."""
-    positions = [t.model_copy(update={"scale": "bone", "frame": None, "clearance": (0.0, 0.0, 0.0)})
-                 if t.scale == "robot" else t for t in table.positions]
-    return table.model_copy(update={"positions": tuple(positions)})
-
-
 def without_clearance(table: MappingTable) -> MappingTable:
     """The shoulders at the robot's own width, no further out."""
     positions = [t.model_copy(update={"clearance": (0.0, 0.0, 0.0)}) for t in table.positions]
+    return table.model_copy(update={"positions": tuple(positions)})
+
+
+def before(table: MappingTable) -> MappingTable:
+    """The table as it was before issue 15: every arm target chained bone by bone from the human's shoulder."""
+    positions = [t.model_copy(update={"scale": "bone", "frame": None}) if t.scale == "robot" else t
+                 for t in without_clearance(table).positions]
     return table.model_copy(update={"positions": tuple(positions)})
 
 

@@ -89,8 +89,15 @@ def write_segments(parent: Corpus, path: str | Path, segments: list[Segment], *,
     rows["length"] = length
     rows["name"] = np.array([f"{name}[{a}:{a + n}]" for name, a, n in zip(rows["name"].tolist(), offset.tolist(),
                                                                           length.tolist(), strict=True)], dtype=STRING)
-    rows["clip_id"] = np.array([motion_id(fps, parent.read_frames(int(a), int(a + n))) for fps, a, n in zip(
-        rows["fps"].tolist(), rows["start"].tolist(), length.tolist(), strict=True)], dtype=STRING)
+    # Each parent clip read once, however many segments it gives.
+    ids, clip_frames, current = [], None, -1
+    for piece, fps in zip(segments, rows["fps"].tolist(), strict=True):
+        if piece.clip != current:
+            current = piece.clip
+            start = int(columns["start"][current])
+            clip_frames = parent.read_frames(start, start + int(lengths[current]))
+        ids.append(motion_id(fps, np.ascontiguousarray(clip_frames[piece.start:piece.stop])))
+    rows["clip_id"] = np.array(ids, dtype=STRING)
     rows["parent"] = columns["clip_id"][index]
     rows["parent_start"] = offset
     path.mkdir(parents=True)

@@ -159,23 +159,26 @@ class PhysicsScorer(Scorer):
         losses = {term.name: term.weight * values[term.name] for term in self.terms}
         return values, losses, 100.0 - sum(losses.values())
 
-    def _weigh_windows(self, replay: Replay, starts: np.ndarray,
-                       length: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Every term's (W,) values over the windows, and their (W,) S_phy."""
+    def _weigh_windows(self, replay: Replay) -> tuple[np.ndarray, int, dict[str, np.ndarray], np.ndarray]:
+        """The (W,) first frames of ``replay``'s windows, their length in frames (the clip's when it is shorter),
+        every term's (W,) values over them and their (W,) S_phy."""
+        starts = self.window_starts(replay.length, replay.fps)
+        length = min(self._window_frames(replay.fps), replay.length)
         values = {term.name: term.windows(replay, self.robot, starts, length) for term in self.terms}
-        return values, 100.0 - sum(term.weight * values[term.name] for term in self.terms)
+        return starts, length, values, 100.0 - sum(term.weight * values[term.name] for term in self.terms)
 
     def window_scores(self, clip: Clip) -> tuple[np.ndarray, np.ndarray, int]:
         """The (W,) first frames of the clip's windows, their (W,) S_phy and the window length in frames."""
-        replay = self.replayer.replay(clip.qpos, clip.fps)
-        length = max(1, round(self.config.windows.length_s * clip.fps))
-        starts = self.window_starts(clip.length, clip.fps)
-        return starts, self._weigh_windows(replay, starts, length)[1], min(length, clip.length)
+        starts, length, _, s_phy = self._weigh_windows(self.replayer.replay(clip.qpos, clip.fps))
+        return starts, s_phy, length
+
+    def _window_frames(self, fps: float) -> int:
+        return max(1, round(self.config.windows.length_s * fps))
 
     def window_starts(self, frames: int, fps: float) -> np.ndarray:
         """The first frame of each window over a clip of ``frames`` at ``fps``: every stride, the last one flush with
         the clip's end so that every frame is in a window; one window, the clip, when it is shorter than a window."""
-        length = max(1, round(self.config.windows.length_s * fps))
+        length = self._window_frames(fps)
         if frames <= length:
             return np.zeros(1, dtype=np.int64)
         starts = np.arange(0, frames - length + 1, max(1, round(self.config.windows.stride_s * fps)))
@@ -185,9 +188,7 @@ class PhysicsScorer(Scorer):
         config = self.config
         replay = self.replayer.replay(clip.qpos, clip.fps)
         values, losses, s_phy = self._weigh(replay)
-        length = max(1, round(config.windows.length_s * clip.fps))
-        starts = self.window_starts(clip.length, clip.fps)
-        window_values, window_s_phy = self._weigh_windows(replay, starts, length)
+        starts, length, window_values, window_s_phy = self._weigh_windows(replay)
         worst = int(np.argmin(window_s_phy))
         worst_s_phy, worst_start = float(window_s_phy[worst]), int(starts[worst])
         worst_values = {name: float(value[worst]) for name, value in window_values.items()}

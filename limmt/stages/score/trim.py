@@ -23,10 +23,10 @@ def good_stretches(frames: int, starts: np.ndarray, s_phy: np.ndarray, length: i
                    min_frames: int) -> list[tuple[int, int]]:
     """(start, stop) of each run of frames (of ``frames``) that no window below ``threshold`` covers, at least
     ``min_frames`` long; windows of ``length`` frames from ``starts`` (W,) with their (W,) ``s_phy``."""
-    bad = np.zeros(frames + 1, dtype=np.int64)
-    for start in starts[s_phy < threshold].tolist():
-        bad[start] += 1
-        bad[min(start + length, frames)] -= 1
+    failing = starts[s_phy < threshold]
+    bad = np.zeros(frames + 1, dtype=np.int64)  # +1 where a failing window begins, -1 where it ends
+    np.add.at(bad, failing, 1)
+    np.add.at(bad, np.minimum(failing + length, frames), -1)
     good = np.cumsum(bad[:frames]) == 0
     edges = np.diff(np.concatenate([[0], good.astype(np.int8), [0]]))
     runs = zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(), strict=True)
