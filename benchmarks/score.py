@@ -10,7 +10,8 @@ The corpus is a temporary store. The one-core figures run pinned to the first co
 ``mj_collision`` loop of benchmarks/replay.py on the robot's scene model (the goal: scoring at 0.7 of it or better),
 ``Replayer.replay`` per clip, and
 ``score_corpus`` through the inline executor. Worker pools run on all cores; each is started, and scores the
-corpus once, before it is timed. Every figure is the best of ``--repeats``; the per-part profile is one pass.
+corpus once, before it is timed. Every figure is the best of ``--repeats`` (the one-core ones timed in rounds of the
+three); the per-part profile is one pass.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def profile(scorer: PhysicsScorer, clips: list[Clip]) -> tuple[dict[str, float],
     """Seconds of each part of ``PhysicsScorer.score`` over ``clips`` (one pass), and of ``score`` itself over them
     (another pass)."""
     replayer, robot = scorer.replayer, scorer.robot
-    parts = dict.fromkeys(["replay", *(f"term {term.name}" for term in scorer.terms)], 0.0)
+    parts = dict.fromkeys(["replay", *(f"term {term.name}" for term in scorer.terms), "windows, every term"], 0.0)
     for clip in clips:
         t0 = perf()
         replay = replayer.replay(clip.qpos, clip.fps)
@@ -123,6 +124,11 @@ def profile(scorer: PhysicsScorer, clips: list[Clip]) -> tuple[dict[str, float],
             t0 = perf()
             term(replay, robot)
             parts[f"term {term.name}"] += perf() - t0
+        t0 = perf()
+        for term in scorer.terms:
+            term.windows(replay, robot, scorer.window_starts(replay.length, replay.fps),
+                         min(round(scorer.config.windows.length_s * replay.fps), replay.length))
+        parts["windows, every term"] += perf() - t0
     t0 = perf()
     for clip in clips:
         scorer.score(clip)
@@ -157,10 +163,15 @@ def main() -> None:
         print("one core")
         replayer = Replayer()
         qpos = np.concatenate([c.qpos for c in clips])
-        bare_s = best_of(args.repeats, lambda: bare_loop(load_mujoco(scene=True), qpos))
-        replay_s = best_of(args.repeats, lambda: [replayer.replay(c.qpos, c.fps) for c in clips])
         scorer = PhysicsScorer()
-        inline = best_run(args.repeats, lambda: timed(corpus, scorer, InlineExecutor()))
+        # In rounds of the three, so that a slow spell of a shared machine slows each of them alike.
+        bare, replays, inlines = [], [], []
+        for _ in range(args.repeats):
+            bare.append(best_of(1, lambda: bare_loop(load_mujoco(scene=True), qpos)))
+            replays.append(best_of(1, lambda: [replayer.replay(c.qpos, c.fps) for c in clips]))
+            inlines.append(timed(corpus, scorer, InlineExecutor()))
+        bare_s, replay_s = min(bare), min(replays)
+        inline = min(inlines, key=lambda t: t.run.seconds)
         check(inline, n_clips, frames)
         bare_fps, replay_fps = frames / bare_s, frames / replay_s
         inline_fps, inline_steady = frames / inline.run.seconds, frames / inline.scoring_s

@@ -7,9 +7,10 @@ import dataclasses
 from pathlib import Path
 
 import click
+from rich.progress import TextColumn
 from rich.table import Table
 
-from limmt.cli.common import ListingGroup, err, json_option, out, print_json, scorer_option
+from limmt.cli.common import ListingGroup, err, json_option, out, print_json, progress_bar, scorer_option
 from limmt.plugins import get_registry
 
 
@@ -53,7 +54,11 @@ def analyze_ars(store: Path, embedding: str | None, no_filter: bool, scorer_name
 @analyze.command("calibrate")
 @click.argument("store", type=click.Path(path_type=Path))
 @click.option("--percentile", type=click.FloatRange(0, 100, min_open=True), default=95.0, show_default=True,
-              help="The percentile of each term over the valid clips taken as its boundary.")
+              help="The percentile of each term over the valid clips (or their windows) taken as its boundary.")
+@click.option("--per", type=click.Choice(["clip", "window"]), default="clip", show_default=True,
+              help="Take each term's distribution over the valid clips' stored values, or over every window of "
+                   "them (replays the clips with the scorer's settings as stored; the subsets and slices stay per "
+                   "clip).")
 @click.option("--role", "term_roles", multiple=True, metavar="TERM=ROLE",
               help="A term's role (toxic, neutral or friendly) instead of the paper's; repeatable.")
 @click.option("--clusters", type=click.IntRange(min=1), default=20, show_default=True,
@@ -64,27 +69,42 @@ def analyze_ars(store: Path, embedding: str | None, no_filter: bool, scorer_name
               help="Write the sensitivity subsets and the S_phy slices as named selections.")
 @scorer_option
 @json_option
-def analyze_calibrate(store: Path, percentile: float, term_roles: tuple[str, ...], clusters: int,
+def analyze_calibrate(store: Path, percentile: float, per: str, term_roles: tuple[str, ...], clusters: int,
                       cluster_column: str | None, selections: bool, scorer_name: str, json_: bool) -> None:
     """Calibrate the physics weights from a scored corpus (paper §4.5) and print them as a block for a spec.
 
     Each term's boundary is a percentile of it over the clips that passed the hard constraints; the weight is
-    10/boundary for toxic terms and 1/boundary for the others. Also writes, as selections, the sensitivity subsets
-    (calib-<term>-best90: the best 90 % by each term alone) and the §4.4 slices (sphy-slice-00-10 ... 90-100: S_phy
-    deciles within clusters of similar motion), so a tracker can be trained on each."""
+    10/boundary for toxic terms and 1/boundary for the others. With --per window the distributions are over every
+    window of the valid clips that the scorer scored (4 s every 1 s by default, so they overlap), where a bad stretch
+    of a long clip is not diluted by the rest of it. Also writes, as selections, the sensitivity subsets
+    (calib-<term>-best90: the best 90 % of the clips by each term alone) and the §4.4 slices (sphy-slice-00-10 ...
+    90-100: S_phy deciles within clusters of similar motion), both per clip, so a tracker can be trained on each."""
+    from limmt.errors import LimmtError
     from limmt.formats.corpus import Corpus
     from limmt.stages.score.calibrate import calibrate_store
-    from limmt.stages.score.scorer import scorer_roles
+    from limmt.stages.score.physics import PhysicsScorer
+    from limmt.stages.score.scorer import scorer_roles, stored_scorer
 
-    column_roles = scorer_roles(get_registry(), scorer_name)
-    done = calibrate_store(Corpus.open(store, writable=selections), percentile=percentile,
-                           roles=dict(_term_role(r) for r in term_roles), column_roles=column_roles,
-                           selections=selections, clusters=clusters, cluster_column=cluster_column)
+    registry = get_registry()
+    column_roles = scorer_roles(registry, scorer_name)
+    corpus = Corpus.open(store, writable=selections)
+    scorer = None
+    if per == "window":  # the windows and term settings the store was scored with
+        scorer = stored_scorer(registry, corpus, scorer_name)
+        if not isinstance(scorer, PhysicsScorer):
+            raise LimmtError(f"--per window replays clips with a physics scorer; the {scorer_name!r} scorer has no "
+                             f"windows")
+    with progress_bar("[bold]Replaying", TextColumn("valid clips")) as progress:
+        task = progress.add_task("", total=None, visible=per == "window")
+        done = calibrate_store(corpus, percentile=percentile, roles=dict(_term_role(r) for r in term_roles),
+                               column_roles=column_roles, per=per, scorer=scorer,
+                               on_clip=lambda replayed, total: progress.update(task, completed=replayed, total=total),
+                               selections=selections, clusters=clusters, cluster_column=cluster_column)
     if json_:
         print_json(done.to_dict())
         return
     result, written = done.calibration, done.selections
-    table = Table(title=f"penalty terms over {result.valid:,} valid clips", title_justify="left")
+    table = Table(title=f"penalty terms over {result.population()}", title_justify="left")
     for header in ("term", "unit", "role", "p50", "p90", "p95", "p99", "max", "boundary", "weight", "default"):
         table.add_column(header, justify="left" if header in ("term", "unit", "role") else "right",
                          no_wrap=header == "term")

@@ -21,13 +21,14 @@ from limmt.cli.common import err, json_option, out, print_json, progress_bar
               help="Where the run goes (default: the spec's run_dir, else runs/<spec name>).")
 @click.option("--force", is_flag=True, help="Run every step again, even those whose inputs did not change.")
 @click.option("--from", "from_stage", metavar="STAGE",
-              help="Run this stage (ingest, score, embed, select, export, report) or step (e.g. select.main) "
-                   "and every step after it again.")
+              help="Run this stage (ingest, retarget, transform, score, embed, select, export, track, report) or "
+                   "step (e.g. select.main) and every step after it again.")
 @click.option("--dry-run", is_flag=True, help="Print what would run, and why; run nothing.")
 @json_option
 def apply_spec(spec_file: Path, run_dir: Path | None, force: bool, from_stage: str | None, dry_run: bool,
                json_: bool) -> None:
-    """Run a spec end to end: ingest, score, embed, select, export, report.
+    """Run a spec end to end: ingest, retarget, transform, score, embed, select, export, track, report (the stages
+    the spec has).
 
     Each step is keyed by the hash of its config and inputs, so a re-run does only what changed: a changed
     select ratio re-runs that selection, its exports and the report. Each run writes limmt.lock (spec hash,

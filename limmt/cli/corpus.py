@@ -125,8 +125,11 @@ def corpus_segment(store: Path, frames: int, overlap: int, min_frames: int | Non
     clip_id) and its first frame there (clips/parent_start). Score, select and export it like any store."""
     from limmt.formats.segments import segment_corpus
 
-    made = segment_corpus(_open(store), out_store, frames, overlap=overlap, min_frames=min_frames,
-                          provenance=provenance())
+    parent = _open(store)
+    with progress_bar("[bold]Segmenting") as progress:
+        task = progress.add_task("", total=parent.n_clips)
+        made = segment_corpus(parent, out_store, frames, overlap=overlap, min_frames=min_frames,
+                              provenance=provenance(), on_clip=lambda done: progress.update(task, completed=done))
     summary = {"store": str(out_store), "of": str(store), "segments": made.n_clips,
                "frames": int(made.clip_column("length").sum())}
     if json_:

@@ -60,7 +60,14 @@ from limmt.formats.layout import (
     skeleton_problems,
 )
 from limmt.formats.lock import WriterLock
-from limmt.formats.metadata import ColumnInfo, SelectionInfo, check_format, provenance_record, read_root_attrs
+from limmt.formats.metadata import (
+    ColumnInfo,
+    SelectionInfo,
+    check_format,
+    new_store_id,
+    provenance_record,
+    read_root_attrs,
+)
 from limmt.formats.producer import Producer
 from limmt.formats.shards import frame_reader
 from limmt.formats.writer import CorpusWriter, CorpusWriting
@@ -162,7 +169,8 @@ class Corpus(CorpusWriting):
         path.mkdir(parents=True)
         for group in ("frames", "clips"):
             (path / group).symlink_to((Path(base.path) / group).resolve(), target_is_directory=True)
-        attrs = {**base.attrs, "columns": {}, "selections": {}, "view_of": str(Path(base.path).resolve()),
+        attrs = {**base.attrs, "store_id": new_store_id(), "columns": {}, "selections": {},
+                 "view_of": str(Path(base.path).resolve()),
                  "provenance": [*base.provenance, provenance_record("view", {"of": str(base.path),
                                                                              **(provenance or {})})]}
         root = zarr.open_group(path, mode="a", zarr_format=3)

@@ -18,7 +18,7 @@ import zarr
 from zarr.codecs import BloscCodec
 
 from limmt.formats.lock import WriterLock
-from limmt.formats.metadata import FORMAT, FORMAT_VERSION, empty_stats, provenance_record
+from limmt.formats.metadata import FORMAT, FORMAT_VERSION, empty_stats, new_store_id, provenance_record
 
 FRAME_CHUNK = 8192
 """Frames per compressed chunk: the unit a read decodes (1.2 MB of G1 qpos)."""
@@ -112,6 +112,7 @@ def create_store(path: Path, kind: str, width: int, subject: dict[str, Any],
             "format_version": FORMAT_VERSION,
             "kind": kind,
             "skeleton" if kind == "human" else "robot": subject,
+            "store_id": new_store_id(),
             "n_clips": 0,
             "n_frames": 0,
             "stats": empty_stats(),

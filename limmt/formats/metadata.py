@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import time
+import uuid
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -149,6 +150,12 @@ def check_selection_name(name: str) -> None:
         raise LimmtError(f"selection name {name!r} must be letters, digits and _-.= only")
 
 
+def new_store_id() -> str:
+    """A fresh ``store_id`` root attribute: every store made (created, segmented, viewed) gets its own, so a store made
+    again at the same path is told apart from the one it replaced."""
+    return uuid.uuid4().hex
+
+
 def provenance_record(action: str, details: dict[str, Any] | None) -> dict[str, Any]:
     """One entry of the ``provenance`` list: the action, this limmt's version, the local time, and ``details``."""
     return {"action": action, "limmt": limmt.__version__, "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -229,6 +236,12 @@ class CorpusMetadata:
     @property
     def n_clips(self) -> int:
         return int(self._attrs["n_clips"])
+
+    @property
+    def state(self) -> str:
+        """An id of the store's committed state: it changes when clips are added or the store is made again at its
+        path, so a worker may keep an open store for as long as the state it was handed is the same."""
+        return f"{self._attrs.get('store_id', '')}:{self.n_clips}:{self.n_frames}"
 
     @property
     def n_frames(self) -> int:

@@ -14,6 +14,7 @@ its own; derived columns and selections are its own.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from limmt.formats.clip import motion_id
 from limmt.formats.corpus import Corpus
 from limmt.formats.layout import STRING, clip_columns, create_column
 from limmt.formats.lock import WriterLock
-from limmt.formats.metadata import add_to_stats, empty_stats, provenance_record
+from limmt.formats.metadata import add_to_stats, empty_stats, new_store_id, provenance_record
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,9 @@ def fixed_segments(corpus: Corpus, frames: int, *, overlap: int = 0, min_frames:
 
 
 def write_segments(parent: Corpus, path: str | Path, segments: list[Segment], *, action: str,
-                   details: dict | None = None) -> Corpus:
-    """A new store at ``path`` holding ``segments`` of ``parent`` as its clips, sharing ``parent``'s frames.
+                   details: dict | None = None, on_clip: Callable[[int], None] | None = None) -> Corpus:
+    """A new store at ``path`` holding ``segments`` of ``parent`` as its clips, sharing ``parent``'s frames;
+    ``on_clip`` is called with the number of parent clips read so far (each is read once, to hash its segments).
 
     Raises:
         CorpusError: ``path`` exists, or ``parent`` is itself a view or segment store (its frames are another's).
@@ -90,10 +92,12 @@ def write_segments(parent: Corpus, path: str | Path, segments: list[Segment], *,
     rows["name"] = np.array([f"{name}[{a}:{a + n}]" for name, a, n in zip(rows["name"].tolist(), offset.tolist(),
                                                                           length.tolist(), strict=True)], dtype=STRING)
     # Each parent clip read once, however many segments it gives.
-    ids, clip_frames, current = [], None, -1
+    ids, clip_frames, current, read = [], None, -1, 0
     for piece, fps in zip(segments, rows["fps"].tolist(), strict=True):
         if piece.clip != current:
-            current = piece.clip
+            current, read = piece.clip, read + 1
+            if on_clip is not None:
+                on_clip(read)
             start = int(columns["start"][current])
             clip_frames = parent.read_frames(start, start + int(lengths[current]))
         ids.append(motion_id(fps, np.ascontiguousarray(clip_frames[piece.start:piece.stop])))
@@ -110,15 +114,18 @@ def write_segments(parent: Corpus, path: str | Path, segments: list[Segment], *,
         stats = add_to_stats(empty_stats(), [{"fps": f, "length": n, "source": s} for f, n, s in zip(
             rows["fps"].tolist(), length.tolist(), rows["source"].tolist(), strict=True)])
         record = provenance_record(action, {"of": str(parent.path), "segments": len(segments), **(details or {})})
-        root.attrs.put({**parent.attrs, "n_clips": len(segments), "stats": stats, "columns": {}, "selections": {},
+        root.attrs.put({**parent.attrs, "store_id": new_store_id(), "n_clips": len(segments), "stats": stats,
+                        "columns": {}, "selections": {},
                         "view_of": str(Path(parent.path).resolve()), "segments_of": str(Path(parent.path).resolve()),
                         "provenance": [*parent.provenance, record]})
     return Corpus.open(path, writable=True)
 
 
 def segment_corpus(parent: Corpus, path: str | Path, frames: int, *, overlap: int = 0,
-                   min_frames: int | None = None, provenance: dict | None = None) -> Corpus:
-    """``parent``'s clips cut into :func:`fixed_segments`, written as a segment store at ``path``."""
+                   min_frames: int | None = None, provenance: dict | None = None,
+                   on_clip: Callable[[int], None] | None = None) -> Corpus:
+    """``parent``'s clips cut into :func:`fixed_segments`, written as a segment store at ``path`` (``on_clip``: as
+    for :func:`write_segments`)."""
     pieces = fixed_segments(parent, frames, overlap=overlap, min_frames=min_frames)
     details = {"frames": frames, "overlap": overlap, "min_frames": min_frames, **(provenance or {})}
-    return write_segments(parent, path, pieces, action="segment", details=details)
+    return write_segments(parent, path, pieces, action="segment", details=details, on_clip=on_clip)

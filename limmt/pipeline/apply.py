@@ -202,8 +202,8 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
     hooks = hooks or OnStep()
     spec = load_spec(spec_path, registry)
     text = spec_path.read_text(encoding="utf-8")
-    if from_stage is not None and from_stage not in STAGES and not from_stage.startswith(("select.", "export.",
-                                                                                          "track.")):
+    if from_stage is not None and from_stage not in STAGES and not from_stage.startswith(("transform.", "select.",
+                                                                                          "export.", "track.")):
         raise UnknownChoiceError("stage", from_stage, STAGES)
     top = run_directory(spec, spec_path, run_dir)
     base, runs = plan_runs(spec, spec_path, top, registry)

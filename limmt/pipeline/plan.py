@@ -14,15 +14,18 @@ from limmt.formats.producer import config_hash
 from limmt.pipeline.spec import Spec
 from limmt.plugins.registry import Registry
 
-STAGES = ("ingest", "retarget", "score", "embed", "select", "export", "track", "report")
+STAGES = ("ingest", "retarget", "transform", "score", "embed", "select", "export", "track", "report")
 """The stages in the order they run (the paper's: filter before embedding, complexity last)."""
+
+CORPUS_STAGES = ("ingest", "retarget", "transform")
+"""The stages that make a store (``config["store"]``) the later ones read."""
 
 @dataclass
 class Step:
     """One unit of work: a stage, or one named selection or export of it.
 
     Attributes:
-        name: unique within a run, e.g. ``score``, ``select.main``, ``export.0``.
+        name: unique within a run, e.g. ``score``, ``transform.0``, ``select.main``, ``export.0``.
         stage: one of ``STAGES``.
         config: the JSON form of what the step is asked to do.
         inputs: names of the steps whose outputs it reads.
@@ -106,13 +109,33 @@ def corpus_steps(spec: Spec, store: Path, registry: Registry) -> list[Step]:
     return steps
 
 
-def plan_steps(spec: Spec, store: Path, registry: Registry, *, upstream: list[Step] | None = None) -> list[Step]:
+def transform_steps(spec: Spec, source: Path, run_dir: Path, after: str) -> list[Step]:
+    """The steps of the spec's ``transform`` list, each reading the store the one before made (the first
+    ``source``, which step ``after`` makes) and writing its own store in ``run_dir``; not yet keyed."""
+    steps = []
+    for index, block in enumerate(spec.transform or []):
+        out = run_dir / block.store_name
+        steps.append(Step(f"transform.{index}", "transform", {**_dump(block), "source": str(source),
+                                                              "store": str(out)}, (after,)))
+        source, after = out, steps[-1].name
+    return steps
+
+
+def made_store(steps: list[Step]) -> Path | None:
+    """The store the last corpus-making step of ``steps`` writes (None when there is none)."""
+    return next((Path(step.config["store"]) for step in reversed(steps) if step.stage in CORPUS_STAGES), None)
+
+
+def plan_steps(spec: Spec, store: Path, run_dir: Path, registry: Registry, *,
+               upstream: list[Step] | None = None) -> list[Step]:
     """The steps of one run, in order, with their keys. A run of a sweep that shares the base run's corpus passes
-    that run's corpus steps as ``upstream``: their keys are then the inputs of this run's score."""
-    own = upstream is None
-    made = corpus_steps(spec, store, registry) if own else upstream
-    steps = list(made) if own else []
-    corpus = made[-1].name
+    that run's corpus steps as ``upstream``: the run does not repeat them (their keys are its first inputs), and makes
+    its own transforms when they are not among them."""
+    made = corpus_steps(spec, store, registry) if upstream is None else upstream
+    steps = list(made) if upstream is None else []
+    if not any(step.stage == "transform" for step in made):
+        steps += transform_steps(spec, made_store(made), run_dir, made[-1].name)
+    corpus = [*made, *steps][-1].name
     if spec.score is not None:
         steps.append(Step("score", "score", _dump(spec.score), (corpus,)))
     if spec.embed is not None:
@@ -137,13 +160,17 @@ def plan_steps(spec: Spec, store: Path, registry: Registry, *, upstream: list[St
             steps.append(Step(f"track.{name}", "track", config, uses))
     if spec.report is not None:
         _requires(spec, "report", "shows Stage I's results", "score")
-        before = (corpus, *(s.name for s in steps if s.stage not in ("ingest", "retarget")))
+        before = (corpus, *(s.name for s in steps if s.stage not in CORPUS_STAGES))
         steps.append(Step("report", "report", _dump(spec.report), before))
-    keys = {step.name: step.key for step in made}
-    for step in steps[len(made) if own else 0:]:
-        step.key = _key(step, keys)
-        keys[step.name] = step.key
+    _key_all(steps, {step.name: step.key for step in made})
     return steps
+
+
+def _key_all(steps: list[Step], keys: dict[str, str]) -> None:
+    """Key every step of ``steps`` not yet keyed, in order; ``keys`` holds those of the steps before them."""
+    for step in steps:
+        step.key = step.key or _key(step, keys)
+        keys[step.name] = step.key
 
 
 def _key(step: Step, keys: dict[str, str]) -> str:
@@ -160,21 +187,31 @@ def plan_runs(spec: Spec, spec_path: Path, run_dir: Path, registry: Registry) ->
     """The base run (the shared ingest of a sweep, or None) and the runs to execute."""
     store = spec.corpus.store or run_dir / "corpus.zarr"
     if not spec.sweep_points:
-        return None, [Run(None, {}, spec, run_dir, store, None, plan_steps(spec, store, registry))]
+        steps = plan_steps(spec, store, run_dir, registry)
+        return None, [Run(None, {}, spec, run_dir, made_store(steps), None, steps)]
     made = corpus_steps(spec, store, registry)
-    base = Run(None, {}, spec, run_dir, store, None, made)
+    sharing = [point for point in spec.sweep_points
+               if (point.spec.corpus, point.spec.retarget) == (spec.corpus, spec.retarget)]
+    if all(point.spec.transform == spec.transform for point in sharing):
+        # The sweep leaves the transforms alone too: the base run makes them once.
+        made += transform_steps(spec, store, run_dir, made[-1].name)
+        _key_all(made, {})
+    base = Run(None, {}, spec, run_dir, made_store(made), None, made)
     runs = []
     for point in spec.sweep_points:
         point_dir = run_dir / point.label
-        if (point.spec.corpus, point.spec.retarget) == (spec.corpus, spec.retarget):
-            # The sweep leaves the corpus alone: each run writes into a view of the shared one.
-            steps = plan_steps(point.spec, store, registry, upstream=made)
-            runs.append(Run(point.label, point.values, point.spec, point_dir, point_dir / "corpus.zarr", store,
-                             steps))
+        if point in sharing:
+            steps = plan_steps(point.spec, store, point_dir, registry, upstream=made)
+            own = made_store(steps)  # the run's own transforms' store, when the sweep changes them
+            if own is None:  # each run writes into a view of the shared corpus
+                runs.append(Run(point.label, point.values, point.spec, point_dir, point_dir / "corpus.zarr",
+                                base.store, steps))
+            else:
+                runs.append(Run(point.label, point.values, point.spec, point_dir, own, None, steps))
             runs[-1].keys.update({step.name: step.key for step in made})
         else:  # a swept corpus: the run builds its own
-            own = point.spec.corpus.store if point.spec.corpus.store != spec.corpus.store else None
-            own = own or point_dir / "corpus.zarr"
-            runs.append(Run(point.label, point.values, point.spec, point_dir, own, None,
-                             plan_steps(point.spec, own, registry)))
+            own_store = point.spec.corpus.store if point.spec.corpus.store != spec.corpus.store else None
+            own_store = own_store or point_dir / "corpus.zarr"
+            steps = plan_steps(point.spec, own_store, point_dir, registry)
+            runs.append(Run(point.label, point.values, point.spec, point_dir, made_store(steps), None, steps))
     return base, runs

@@ -6,6 +6,8 @@ built-ins' are, and every problem in a file is reported at once, each at its lin
 
     corpus:
       source: {type: files, paths: [data/*.csv], format: unitree_csv}
+    transform:
+      - {type: segment, frames: 576}
     score: {type: physics, threshold: 90}
     select:
       main: {type: wfps, ratio: auto}
@@ -26,7 +28,7 @@ import itertools
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import (
     AfterValidator,
@@ -40,6 +42,7 @@ from pydantic import (
     WithJsonSchema,
     create_model,
     field_validator,
+    model_validator,
 )
 from pydantic_core import PydanticCustomError
 
@@ -110,6 +113,31 @@ class Export(_Strict):
         return _known_selections(value, info)
 
 
+class SegmentTransform(_Strict):
+    """Cut every clip into fixed-length segments (as ``limmt corpus segment`` does): the paper's 576-frame LaFAN1
+    clips, PHUMA's 4 s chunks. The segments share the corpus's frames and are what the later stages score, select
+    and export; each records its parent clip and first frame in it."""
+
+    store_name: ClassVar[str] = "segments.zarr"
+    """The store it makes, in the run directory."""
+
+    type: Literal["segment"]
+    frames: int = Field(ge=1, description="frames per segment (the paper cuts LaFAN1 into 576 at 30 fps)")
+    overlap: int = Field(default=0, ge=0, description="frames each segment shares with the one before")
+    min_frames: int | None = Field(default=None, ge=1, description="keep a clip's last, shorter segment from this "
+                                                                   "many frames; default: half of frames")
+
+    @model_validator(mode="after")
+    def _overlap_below_frames(self) -> SegmentTransform:
+        if self.overlap >= self.frames:
+            raise _error(f"overlap ({self.overlap}) must be below frames ({self.frames})")
+        return self
+
+
+TRANSFORMS: dict[str, type[BaseModel]] = {"segment": SegmentTransform}
+"""The transforms a spec's ``transform`` list can hold, by ``type``."""
+
+
 @dataclass(frozen=True)
 class SweepPoint:
     """One run of a sweep: its sub-directory name (e.g. ``ratio=0.03``), the swept values and its validated spec."""
@@ -160,6 +188,9 @@ class Spec(_Strict):
         default=None, description="where per-clip work runs; default: a local process pool, one worker per core")
     retarget: RetargetSection | None = Field(
         default=None, description="human source motion to the robot, before Stage I, e.g. {fps: 30}")
+    transform: list[BaseModel] | None = Field(
+        default=None, description="what is done to the corpus's clips before Stage I, in order, e.g. "
+                                  "[{type: segment, frames: 576}]; the later stages work on what it makes")
     score: BaseModel | None = Field(default=None, description="Stage I: a scorer, e.g. {type: physics}")
     embed: BaseModel | None = Field(default=None, description="Stage II: an embedder, e.g. {type: pae}")
     select: dict[str, BaseModel] | None = Field(
@@ -178,6 +209,13 @@ class Spec(_Strict):
     def sweep_points(self) -> list[SweepPoint]:
         """The runs the ``sweep`` block expands to, in order (empty without a sweep)."""
         return self._points
+
+    @field_validator("transform")
+    @classmethod
+    def _one_segmentation(cls, value: list[BaseModel] | None) -> list[BaseModel] | None:
+        if sum(block.type == "segment" for block in value or []) > 1:
+            raise _error("transform: a segment store's clips cannot be cut again; keep one 'segment' step")
+        return value
 
     @field_validator("sweep")
     @classmethod
@@ -258,6 +296,7 @@ def _config_model(component: Component) -> type[BaseModel]:
 
 
 _EXECUTOR = _tagged("executor", "executors", {"local": LocalExecutorSpec, "dask": DaskExecutorSpec})
+_TRANSFORM = _tagged("transform", "transforms", TRANSFORMS)
 
 
 def _export_model(fmt: Any) -> type[BaseModel]:
@@ -288,7 +327,7 @@ def spec_model(registry: Registry | None = None) -> type[Spec]:
     export = _tagged("export", "formats with a writer", writers, label="format")
     return create_model(
         "Spec", __base__=Spec, corpus=(corpus, ...),
-        executor=(_EXECUTOR | None, None),
+        executor=(_EXECUTOR | None, None), transform=(list[_TRANSFORM] | None, None),
         score=(stages["score"] | None, None), embed=(stages["embed"] | None, None),
         select=(dict[str, sampler] | None, None), export=(list[export] | None, None),
         track=(stages["track"] | None, None))

@@ -19,6 +19,7 @@ from limmt.pipeline.spec import (
     FilesSource,
     ReportSection,
     RetargetSection,
+    SegmentTransform,
     Spec,
     SyntheticSource,
     TrackSection,
@@ -69,7 +70,7 @@ def spec_reference(registry: Registry | None = None) -> str:
         ("corpus", CorpusSection), ("corpus.source: {type: files}", FilesSource),
         ("corpus.source: {type: synthetic}", SyntheticSource),
         ("executor: {type: local}", LocalExecutorSpec), ("executor: {type: dask}", DaskExecutorSpec),
-        ("retarget", RetargetSection),
+        ("retarget", RetargetSection), ("transform: [{type: segment}]", SegmentTransform),
     ]
     for heading, model in sections:
         lines += ["", f"### `{heading}`", "", _doc(model), "", *_table(model, skip=("type",))]

@@ -1,7 +1,7 @@
 """The report's figures, drawn by matplotlib's Agg renderer into PNG data URLs (no display, no files): the score
-histogram and the per-term distributions of Stage I, the embedding in 2-D, complexity against distance, the ARS
-curve, the composition bars, the sweep's tracking curves, and the contact sheets of chosen clips (rendered offscreen
-by :mod:`limmt.report.render`)."""
+histogram, the per-term distributions and the dropped clips' worst windows of Stage I, the embedding in 2-D,
+complexity against distance, the ARS curve, the composition bars, the sweep's tracking curves, and the contact sheets
+of chosen clips (rendered offscreen by :mod:`limmt.report.render`)."""
 
 from __future__ import annotations
 
@@ -26,13 +26,14 @@ from limmt.report.gather import COLOURS, FULL_SCORE, Chosen, StageOne, View
 from limmt.report.numbers import sample, spans_decades
 
 GREY = "#b8b8b8"
+RED = "#d62728"
 SHEET = {"frames": 4, "columns": 4, "width": 200, "height": 150}
 """Contact-sheet settings: small, so that the report renders in a few seconds."""
 SCORE_SPAN = 3.0
 """With a threshold, the score histogram spans this many times ``top - threshold`` below it; lower scores pile up at
 its left edge (the physics scorer's hard-constraint failures reach -100 and below, and would squeeze the interesting
 range into one bin)."""
-_OUTCOMES = {"kept": "#2ca02c", "below threshold": "#ff7f0e", "invalid or failed": "#d62728", "dropped": "#ff7f0e"}
+_OUTCOMES = {"kept": "#2ca02c", "below threshold": "#ff7f0e", "invalid or failed": RED, "dropped": "#ff7f0e"}
 
 
 def data_url(png: bytes) -> str:
@@ -165,6 +166,25 @@ def term_histogram(ax: Axes, title: str, values: np.ndarray, kept: np.ndarray, a
             notes.append(f"{label} at {value:.3g}")
     ax.set_xlabel("; ".join(notes), fontsize=8, color="#555")
     ax.set_ylabel("clips")
+
+
+def worst_window_figure(clips: Sequence[str], duration: np.ndarray, start: np.ndarray, end: np.ndarray,
+                        window_score: np.ndarray, label: str, window_s: float) -> Figure:
+    """One horizontal bar per clip, top to bottom in the order given: its (n,) ``duration`` (s) in grey, with its
+    worst window, ``start`` to ``end`` (s, (n,) each), in red and labelled with its (n,) ``window_score`` (the score
+    ``label`` names)."""
+    figure, ax = new_figure(10, 0.9 + 0.26 * len(clips))
+    y = np.arange(len(clips))
+    ax.barh(y, duration, height=0.7, color=GREY, label="clip")
+    ax.barh(y, end - start, left=start, height=0.7, color=RED, label=f"worst {window_s:g} s window")
+    for row, (right, value) in enumerate(zip(duration.tolist(), window_score.tolist(), strict=True)):
+        ax.text(right, row, f"  {label} {value:.1f}", va="center", fontsize=7)
+    ax.set_yticks(y, list(clips), fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlim(0, float(duration.max()) * 1.15)  # room for the labels right of the longest bar
+    ax.set_xlabel("s")
+    figure.legend(loc="outside upper center", ncols=2, frameon=False, fontsize=8)  # clear of the bars and labels
+    return figure
 
 
 # --------------------------------------------------------------------------------------------------- Stage III

@@ -86,6 +86,12 @@ class StageOne:
     reason: list[str] | None
     hard_limits: dict[str, float]
     """Per term, the value past which it makes a clip invalid (a hard constraint), where there is one."""
+    worst_window_score: np.ndarray | None
+    """(N,) the score of each clip's worst window, on the score's scale (None without the role)."""
+    worst_window_start: np.ndarray | None
+    """(N,) s: where each clip's worst window begins (None without the role)."""
+    window_s: float | None
+    """s: the length of those windows, from the summary (None where it gives none)."""
 
     @property
     def score_key(self) -> str | None:
@@ -183,7 +189,7 @@ class Gathered:
         summary = scorer.summary(values, self.names)
         terms = [Term(row, np.asarray(values[row["column"]], dtype=np.float64) if row.get("column") in values
                       else None) for row in summary.get("terms", [])]
-        threshold = summary.get("threshold")
+        threshold, window_s = summary.get("threshold"), summary.get("window_s")
 
         def role(name: str, kind: type) -> Any:
             return np.asarray(values[self.roles[name]], dtype=kind) if name in self.roles else None
@@ -192,7 +198,9 @@ class Gathered:
         return StageOne(scorer.name, self.roles, dict(summary["counts"]),
                         None if threshold is None else float(threshold), terms, list(summary.get("worst", [])),
                         role("keep", bool), role("valid", bool), role("score", np.float64),
-                        None if reason is None else [str(text) for text in reason], _hard_limits(terms))
+                        None if reason is None else [str(text) for text in reason], _hard_limits(terms),
+                        role("worst_window_score", np.float64), role("worst_window_start", np.float64),
+                        None if window_s is None else float(window_s))
 
     def complexity(self, acceleration_weight: float) -> np.ndarray:
         """(N,) Stage III's complexity of every clip with this λ: the stored column when it was computed so, else

@@ -14,9 +14,12 @@ from typing import Any
 import numpy as np
 
 from limmt.report import markup
-from limmt.report.figures import figure_html, score_figure, score_span, terms_figure
+from limmt.report.figures import figure_html, score_figure, score_span, terms_figure, worst_window_figure
 from limmt.report.gather import Gathered, Skip
 from limmt.report.numbers import by_number, quantiles, reason_group
+
+WINDOWS_SHOWN = 30
+"""The dropped clips whose worst window the report draws and lists (the lowest-scoring); the summary has them all."""
 
 
 def overview(data: Gathered, summary: dict[str, Any]) -> str:
@@ -43,8 +46,9 @@ def overview(data: Gathered, summary: dict[str, Any]) -> str:
 
 
 def drops(data: Gathered, summary: dict[str, Any]) -> str:
-    """The scorer summary's counts (kept, dropped, and for physics invalid, below threshold and failed), and the drop
-    reasons grouped by what decided them, each with its lowest-scoring clip as an example."""
+    """The scorer summary's counts (kept, dropped, and for physics invalid, below threshold and failed), the drop
+    reasons grouped by what decided them, each with its lowest-scoring clip as an example, and where in each dropped
+    clip its worst window lies (see :func:`_worst_windows`)."""
     stage = data.stage_one
     counts = stage.counts
     section = summary.setdefault("physics", {})
@@ -54,11 +58,11 @@ def drops(data: Gathered, summary: dict[str, Any]) -> str:
     body = markup.table(["", "clips", "share"], shares, "lrr")
     if stage.reason is None:
         return body + markup.note(f"The {stage.scorer} scorer declares no reason column, so the drops are not "
-                                  f"broken down by what decided them.")
+                                  f"broken down by what decided them.") + _worst_windows(data, section)
     reasons = _reasons(data)
     section["reasons"] = reasons
     if not reasons:
-        return body + "<p>Every clip was kept.</p>"
+        return body + "<p>Every clip was kept.</p>" + _worst_windows(data, section)
     key, label = stage.score_key, stage.score_label
     rows = [[r["kind"], r["group"], r["clips"], r["example"]["clip"],
              *([r["example"][key]] if key else []), r["example"]["reason"]] for r in reasons]
@@ -72,7 +76,46 @@ def drops(data: Gathered, summary: dict[str, Any]) -> str:
     headers = ["kind", "decided by", "clips", f"example (lowest {label})" if key else "example",
                *([label] if key else []), "its reason"]
     return (body + f"<p>Why clips were dropped ({why}):</p>"
-            + markup.table(headers, rows, "llrl" + ("r" if key else "") + "l"))
+            + markup.table(headers, rows, "llrl" + ("r" if key else "") + "l") + _worst_windows(data, section))
+
+
+def _worst_windows(data: Gathered, section: dict[str, Any]) -> str:
+    """Where in each dropped clip its worst window lies, for a scorer with a score, the ``worst_window_score`` and
+    ``worst_window_start`` roles and a ``window_s`` in its summary (nothing otherwise): ``section["dropped_windows"]``
+    lists every dropped clip with a finite score, lowest score first; the figure and the table show the first
+    ``WINDOWS_SHOWN`` of them."""
+    stage = data.stage_one
+    score, start, window_score = stage.score, stage.worst_window_start, stage.worst_window_score
+    if score is None or start is None or window_score is None or stage.window_s is None:
+        return ""
+    dropped = np.flatnonzero(~stage.keep & np.isfinite(score))  # a clip whose scoring failed has no window
+    order = dropped[np.argsort(score[dropped], kind="stable")]
+    duration = (data.corpus.clip_column("length") / data.corpus.clip_column("fps"))[order]  # (n,) s
+    begins = start[order]
+    # A clip shorter than a window is one window, the clip; the minimum also keeps a window's end inside its clip.
+    ends = np.minimum(begins + stage.window_s, duration)
+    names = [str(name) for name in data.names[order]]
+    section["dropped_windows"] = [
+        {"clip": name, "duration_s": float(length), "score": float(value), "window_start_s": float(first),
+         "window_end_s": float(last), "window_score": float(worst)}
+        for name, length, value, first, last, worst in zip(names, duration, score[order], begins, ends,
+                                                           window_score[order], strict=True)]
+    if not order.size:
+        return ""
+    shown = slice(0, WINDOWS_SHOWN)
+    label = stage.score_label
+    figure = worst_window_figure(names[shown], duration[shown], begins[shown], ends[shown],
+                                 window_score[order][shown], label, stage.window_s)
+    failed = int((~stage.keep & ~np.isfinite(score)).sum())
+    left_out = f"; {failed:,} whose scoring failed have no window" if failed else ""
+    caption = (f"Where in each dropped clip its worst {stage.window_s:g} s window lies (red, labelled with that "
+               f"window's {label}) along the clip (grey): {min(order.size, WINDOWS_SHOWN):,} of the "
+               f"{int((~stage.keep).sum()):,} dropped clips, lowest {label} first{left_out}.")
+    rows = [[row["clip"], row["duration_s"], row["score"], f"{row['window_start_s']:.1f}–{row['window_end_s']:.1f}",
+             row["window_score"]] for row in section["dropped_windows"][shown]]
+    table = markup.table(["clip", "duration s", label, "worst window (s)", f"worst-window {label}"], rows, "lrrrr")
+    return (figure_html(figure, "where in each dropped clip its worst window lies") + markup.caption(caption)
+            + table)
 
 
 def _reasons(data: Gathered) -> list[dict[str, Any]]:

@@ -60,7 +60,8 @@ def journal_path(store: Path) -> Path:
 
 
 @functools.lru_cache(maxsize=2)
-def _reader(store: str, n_frames: int) -> Corpus:
+def _reader(store: str, state: str) -> Corpus:
+    # Kept open across a worker's tasks, keyed by the store's state: a store made again is never served stale.
     return Corpus.open(store)
 
 
@@ -75,7 +76,7 @@ def _solver(robot: str, skeleton: str) -> WholeBodyIK:
 @dataclass(frozen=True)
 class _Task:
     store: str
-    n_frames: int
+    state: str
     robot: str
     config: RetargetConfig
     clips: np.ndarray
@@ -84,7 +85,7 @@ class _Task:
 def _run_task(task: _Task) -> list[dict[str, Any]]:
     from limmt.robot.spec import load_robot
 
-    human = _reader(task.store, task.n_frames)
+    human = _reader(task.store, task.state)
     robot = load_robot(task.robot)
     rows = []
     for index in task.clips.tolist():
@@ -141,7 +142,7 @@ def retarget_corpus(human: Corpus, out: str | Path, robot: RobotSpec, executor: 
     todo = np.array([i for i in range(human.n_clips) if human_ids[i] not in done_ids], dtype=np.int64)
     lengths = human.clip_column("length")[todo]
     share = int(lengths.sum()) // max(1, 8 * executor.workers)
-    tasks = [_Task(str(human.path), human.n_frames, robot.name, config, todo[group])
+    tasks = [_Task(str(human.path), human.state, robot.name, config, todo[group])
              for group in split_tasks(lengths, max(300, min(20_000, share)))]
     total_frames = int(lengths.sum())
     if on_progress is not None:

@@ -19,11 +19,16 @@ PLANTED_VERTICAL_SPEED = 0.1
 def planted_slips(replay: Replay, contact_height: float = PLANTED_HEIGHT,
                   max_vertical_speed: float = PLANTED_VERTICAL_SPEED) -> tuple[np.ndarray, np.ndarray]:
     """Per frame and foot, the horizontal slip speed of the foot's slowest planted point (m/s) and whether it has
-    one, both (T, F); see :func:`planted_slip`. Velocities are central differences over the whole replay."""
-    velocity = np.gradient(replay.sole_pos, 1.0 / replay.fps, axis=0)  # (T, F, S, 3) m/s
-    planted = (replay.sole_bottom < contact_height) & (np.abs(velocity[..., 2]) < max_vertical_speed)
-    slip = np.where(planted, np.hypot(velocity[..., 0], velocity[..., 1]), np.inf).min(axis=2)  # (T, F)
-    return slip, planted.any(axis=2)
+    one, both (T, F); see :func:`planted_slip`. Velocities are central differences over the whole replay. Computed
+    once per replay and settings (``Replay.memo``): foot sliding's clip value and its windows both read them."""
+
+    def compute() -> tuple[np.ndarray, np.ndarray]:
+        velocity = np.gradient(replay.sole_pos, 1.0 / replay.fps, axis=0)  # (T, F, S, 3) m/s
+        planted = (replay.sole_bottom < contact_height) & (np.abs(velocity[..., 2]) < max_vertical_speed)
+        slip = np.where(planted, np.hypot(velocity[..., 0], velocity[..., 1]), np.inf).min(axis=2)  # (T, F)
+        return slip, planted.any(axis=2)
+
+    return replay.memo(("planted_slips", contact_height, max_vertical_speed), compute)
 
 
 def planted_slip(replay: Replay, contact_height: float = PLANTED_HEIGHT,

@@ -12,7 +12,9 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
-from dataclasses import dataclass
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -59,10 +61,20 @@ class Replay:
     joint_pos: np.ndarray
     joint_vel: np.ndarray
     joint_acc: np.ndarray
+    # Not an init field, so a replay made from this one (raised, window) starts with an empty one.
+    _memo: dict[Hashable, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def length(self) -> int:
         return int(self.body_pos.shape[0])
+
+    def memo(self, key: Hashable, compute: Callable[[], Any]) -> Any:
+        """``compute()``, computed once per replay and ``key``: what a term's clip value and its windows (or several
+        terms) derive from the same replay, e.g. planted slips, is not derived twice. The result must not be
+        changed in place."""
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]
 
     @property
     def floor_penetration(self) -> np.ndarray:

@@ -210,6 +210,22 @@ def test_analyze_calibrate_prints_weights_and_writes_selections(tmp_path):
     assert run("analyze", "calibrate", store, "--role", "jerk").exit_code == 2
 
 
+def test_analyze_calibrate_per_window_replays_the_valid_clips(tmp_path):
+    store = synthetic_store(tmp_path, clips=8)
+    run("score", store, "--workers", 1)
+    per_clip = json.loads(run("analyze", "calibrate", store, "--json", "--no-selections").stdout)
+    assert (per_clip["per"], per_clip["windows"]) == ("clip", None)
+    data = json.loads(run("analyze", "calibrate", store, "--per", "window", "--json", "--no-selections").stdout)
+    assert data["per"] == "window" and data["windows"] > data["valid"] == per_clip["valid"] > 0
+    population = f"{data['windows']:,} windows of {data['valid']:,} valid clips"
+    assert data["weights_block"].startswith(f"# physics weights calibrated from {population} of {store}:")
+    assert all(row["count"] == data["windows"] for row in data["terms"].values())
+    table = run("analyze", "calibrate", store, "--per", "window", "--no-selections")
+    assert table.exit_code == 0 and f"penalty terms over {population}" in table.stdout
+    bad = run("analyze", "calibrate", store, "--per", "frame")
+    assert bad.exit_code == 2 and "'frame' is not one of 'clip', 'window'" in bad.stderr
+
+
 def test_an_interrupted_score_says_how_to_resume(tmp_path, monkeypatch):
     import limmt.stages.score.run
 

@@ -68,3 +68,19 @@ def test_the_facade_re_exports_what_callers_import_from_it():
     assert corpus_module.ColumnInfo is metadata.ColumnInfo and corpus_module.SelectionInfo is metadata.SelectionInfo
     assert corpus_module.CorpusWriter is writer.CorpusWriter
     assert all(hasattr(corpus_module, name) for name in corpus_module.__all__)
+
+
+def test_the_state_changes_with_new_clips_and_with_a_store_made_again(tmp_path):
+    import shutil
+
+    path = tmp_path / "c.zarr"
+    clips = [make_clip(frames=40, seed=i) for i in range(2)]
+    first = make_corpus(path, clips[:1]).state
+    with Corpus.open(path, writable=True).writer() as appending:
+        appending.append(clips[1])
+    grown = Corpus.open(path).state
+    shutil.rmtree(path)
+    again = make_corpus(path, clips[:1]).state  # the same clip, the same counts: another store all the same
+    assert len({first, grown, again}) == 3
+    view = Corpus.create_view(tmp_path / "v.zarr", Corpus.open(path))
+    assert view.state != again and view.n_clips == 1

@@ -12,6 +12,7 @@ import pytest
 from limmt.errors import LimmtError, UnknownChoiceError
 from limmt.formats.corpus import Corpus
 from limmt.formats.producer import Producer, config_hash
+from limmt.formats.segments import fixed_segments
 from limmt.pipeline import steps
 from limmt.pipeline.apply import RunOutcome, apply
 from limmt.pipeline.lock import LOCK_NAME, read_lock
@@ -310,3 +311,59 @@ def test_a_command_tracker_runs_from_a_spec_and_its_metrics_reach_the_report(wor
     assert row["name"] == "gqs" and row["success_rate"]["mean"] == 0.5
     assert summary["tracking"]["runs"]["gqs"]["learns"] is True
     assert "Tracking" in Path("runs/spec/report.html").read_text()
+
+
+SEGMENTED = """\
+    corpus:
+      source: {type: synthetic, clips: 12, seed: 5}
+    executor: {type: local, workers: 1}
+    transform:
+      - {type: segment, frames: 90}
+    score: {type: physics}
+    embed: {type: stats}
+    select:
+      few: {type: random, embedding: stats, count: 3}
+    """
+
+
+def test_a_segment_transform_cuts_the_clips_before_stage_one(workdir: Path) -> None:
+    spec = write_spec(workdir, SEGMENTED)
+    [run] = apply(spec)
+    assert actions([run]) == dict.fromkeys(["ingest", "transform.0", "score", "embed", "select.few"], "ran")
+    assert run.store == Path("runs/spec/segments.zarr")
+    parent, segments = Corpus.open("runs/spec/corpus.zarr"), Corpus.open(run.store)
+    assert segments.is_segments and (run.store / "frames").is_symlink()
+    assert segments.n_clips == len(fixed_segments(parent, 90)) > parent.n_clips
+    assert set(segments.clip_column("parent").tolist()) <= set(parent.clip_column("clip_id").tolist())
+    assert segments.read_column("scores/physics/keep").shape == (segments.n_clips,)
+    assert "scores/physics/keep" not in {info.path for info in parent.columns()}
+    lock = read_lock(run.run_dir)["stages"]
+    assert lock["score"]["inputs"] == {"transform.0": lock["transform.0"]["key"]}
+    assert lock["transform.0"]["outputs"]["clips"] == segments.n_clips
+    assert set(actions(apply(spec)).values()) == {"cached"}
+    write_spec(workdir, SEGMENTED.replace("frames: 90", "frames: 60"))
+    again = actions(apply(spec))
+    assert again["ingest"] == "cached" and again["transform.0"] == again["score"] == "ran"
+    assert Corpus.open(run.store).clip_column("length").max() == 60
+
+
+def test_a_sweep_over_the_segment_length_shares_the_ingest(workdir: Path) -> None:
+    spec = write_spec(workdir, SEGMENTED.rstrip(" ") + "    sweep:\n      transform.0.frames: [60, 90]\n")
+    outcomes = apply(spec)
+    got = actions(outcomes)
+    assert got["ingest"] == "ran" and "transform.0" not in got  # the base run makes no transform
+    assert got["frames=60:transform.0"] == got["frames=90:transform.0"] == "ran"
+    for frames in (60, 90):
+        run = next(o for o in outcomes if o.label == f"frames={frames}")
+        assert run.store == Path(f"runs/spec/frames={frames}/segments.zarr")
+        corpus = Corpus.open(run.store)
+        assert corpus.clip_column("length").max() == frames and corpus.read_selection("few").size == 3
+    assert set(actions(apply(spec)).values()) == {"cached"}
+
+
+def test_an_unswept_transform_is_made_once_for_the_sweep(workdir: Path) -> None:
+    spec = write_spec(workdir, SEGMENTED.rstrip(" ") + "    sweep:\n      select.few.count: [2, 3]\n")
+    got = actions(apply(spec))
+    assert got["transform.0"] == "ran" and got["count=3:score"] == "shared"
+    view = Corpus.open("runs/spec/count=2/corpus.zarr")
+    assert view.is_segments and view.n_clips == Corpus.open("runs/spec/segments.zarr").n_clips

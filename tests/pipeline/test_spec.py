@@ -142,7 +142,8 @@ def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) ->
     top = problems("corpus: {store: s}\nscroe: {type: fake}\n", registry, tmp_path)
     assert top[0][:2] == (2, 1)
     assert top[0][2].startswith(
-        "unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, retarget, score")
+        "unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, retarget, transform, "
+        "score")
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
@@ -315,3 +316,17 @@ def test_a_selection_naming_an_embedding_the_spec_does_not_make_is_reported(regi
         """, registry, tmp_path)
     assert found == [(4, 3, "selection 'main' (wfps) reads an embedding, but the spec has no 'embed' stage; add one "
                             "(e.g. 'embed: {type: pae}')")]
+
+
+def test_transform_steps_are_checked(registry: Registry, tmp_path: Path) -> None:
+    found = problems("corpus: {store: s}\ntransform:\n  - {type: slice, frames: 5}\n  - {type: segment}\n"
+                     "  - {type: segment, frames: 10, overlap: 10}\n", registry, tmp_path)
+    assert [(line, text) for line, _, text in found] == [
+        (3, "unknown transform type 'slice'; choose one of: segment"),
+        (4, "missing required key 'frames'"),
+        (5, "overlap (10) must be below frames (10)"),
+    ]
+    twice = problems("corpus: {store: s}\ntransform: [{type: segment, frames: 9}, {type: segment, frames: 5}]\n",
+                     registry, tmp_path)
+    assert [text for *_, text in twice] == ["transform: a segment store's clips cannot be cut again; keep one "
+                                            "'segment' step"]

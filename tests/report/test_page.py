@@ -149,9 +149,9 @@ def test_the_page_is_one_self_contained_file(report):
     page = out.read_text()
     assert "<script" not in page and not re.search(r"(src|href)=\"(?!data:image/png;base64,|#)", page)
     images = re.findall(r'<img src="data:image/png;base64,', page)
-    # S_phy, terms, embedding, distance, ARS, composition; a contact sheet of each selection's most and least
-    # complex clip where the machine renders
-    assert len(images) == 6 + (4 if "gallery" not in summary["skipped"] else 0)
+    # The dropped clips' worst windows, S_phy, terms, embedding, distance, ARS, composition; a contact sheet of each
+    # selection's most and least complex clip where the machine renders
+    assert len(images) == 7 + (4 if "gallery" not in summary["skipped"] else 0)
     for section in ("overview", "drops", "physics", "selections", "embedding", "distance", "ars", "composition",
                     "gallery", "run"):
         assert f'<section id="{section}">' in page

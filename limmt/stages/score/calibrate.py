@@ -9,7 +9,8 @@ The paper calibrates in three steps:
    little effect is *neutral* (penetration, jerk). :func:`sensitivity_subsets` makes those subsets as selections;
    training them is a tracker's job, and :data:`ROLES` holds the paper's outcome.
 2. **Boundary.** ``Boundary_i``, "the maximum acceptable value" of term i. The paper does not say how it was read off;
-   here it is a percentile (95th by default) of the term over the clips that passed the hard constraints.
+   here it is a percentile (95th by default) of the term over the clips that passed the hard constraints, or over
+   every window of those clips (``per="window"``, below).
 3. **Weight.** ``w_i = factor(role_i) / Boundary_i``, so a clip at a toxic term's boundary loses 10 points, enough on
    its own to fall below ``S_phy = 90`` (the appendix's argument for that threshold).
 
@@ -19,6 +20,12 @@ and self-collision 0.17 ≈ 1 / 5.83 follow ``1 / Boundary``, a tenth of the pen
 its text asks for; so :data:`ROLE_FACTORS` gives toxic terms 10 and the others 1. Penetration, 216.62 ≈ 10.8 / 0.050,
 fits neither rule and is the table's one exception; calibration gives it ``1 / Boundary`` like the other neutral
 term, and the shipped default stays the table's value.
+
+A term's stored column is a clip-wide value (mostly a mean over the frames), and over a long clip a mean dilutes a
+bad stretch: 20 s of hovering in a 261 s walk barely moves the clip's floating. ``per="window"`` takes each term's
+distribution over the windows the physics scorer also scores (4 s every 1 s by default, :meth:`PhysicsScorer.windows`)
+instead, pooled over every valid clip, by replaying those clips; a boundary then says how much of an artifact one
+window may hold.
 
 §4.4 sorts the clips by ``S_phy`` within clusters of similar motion (so each slice keeps the corpus's mix of
 motions) and trains one policy per 10 % rank slice; :func:`score_slices` makes the slices, and
@@ -33,9 +40,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -71,17 +78,19 @@ NOISE_SHARE = 1e-6
 KEEP_SHARE = 0.9
 """Share of the valid clips each sensitivity subset keeps (the paper's "top 90 % by each metric")."""
 
+PER = ("clip", "window")
+"""What a term's distribution is taken over: the valid clips (their stored values) or every window of them."""
 
 
 @dataclass(frozen=True)
 class TermCalibration:
-    """One penalty term's distribution over the valid clips and the weight calibrated from it.
+    """One penalty term's distribution over the valid clips (or their windows) and the weight calibrated from it.
 
     Attributes:
         name: the term, as in ``scores/physics/<name>``.
         unit: the term's unit ("" when no loaded plugin registers the term).
         role: toxic, neutral or friendly.
-        count: valid clips with a finite value of the term.
+        count: valid clips (per window: windows of valid clips) with a finite value of the term.
         nonzero_share: share (0-1) of those with a value other than 0.
         percentiles: ``{"p50": ..., "p75": ..., "p90": ..., "p95": ..., "p99": ...}`` in the term's unit (NaN when
             ``count`` is 0, as are ``max`` and ``boundary``).
@@ -114,7 +123,10 @@ class Calibration:
     Attributes:
         store: the store's path.
         clips: clips in the store.
-        valid: clips that were scored and passed the hard constraints: the population calibrated on.
+        valid: clips that were scored and passed the hard constraints.
+        per: ``clip``: the population calibrated on is the valid clips (their stored term values); ``window``: every
+            window of every valid clip.
+        windows: windows in the population per window; None per clip.
         percentile: the percentile taken as each term's boundary.
         terms: the per-term results, by term name (sorted).
     """
@@ -122,15 +134,23 @@ class Calibration:
     store: str
     clips: int
     valid: int
+    per: Literal["clip", "window"]
+    windows: int | None
     percentile: float
     terms: dict[str, TermCalibration]
+
+    def population(self) -> str:
+        """What the distributions were taken over, e.g. ``1,234 valid clips`` or ``56,789 windows of 1,234 valid
+        clips``."""
+        clips = f"{self.valid:,} valid clips"
+        return clips if self.windows is None else f"{self.windows:,} windows of {clips}"
 
     def weights_block(self) -> str:
         """A spec fragment to paste: ``score: {type: physics, terms: {<term>: {weight: w}}}`` as block YAML, each
         term commented with how its weight came about. A term without a calibrated weight keeps its default."""
         factors = sorted({(term.role, term.factor) for term in self.terms.values()})
         lines = [
-            f"# physics weights calibrated from {self.valid} valid clips of {self.store}:",
+            f"# physics weights calibrated from {self.population()} of {self.store}:",
             f"# weight = factor / p{self.percentile:g} of the term, factor "
             + ", ".join(f"{role} {factor:g}" for role, factor in factors),
             "score:",
@@ -155,8 +175,17 @@ class Calibration:
 
 def calibrate(corpus: Corpus, *, percentile: float = 95.0, roles: Mapping[str, str] | None = None,
               factors: Mapping[str, float] | None = None,
-              column_roles: Mapping[str, str] = PhysicsScorer.roles) -> Calibration:
-    """Calibrate each physics penalty term's weight from its distribution over the valid scored clips.
+              column_roles: Mapping[str, str] = PhysicsScorer.roles, per: Literal["clip", "window"] = "clip",
+              scorer: PhysicsScorer | None = None,
+              on_clip: Callable[[int, int], None] | None = None) -> Calibration:
+    """Calibrate each physics penalty term's weight from its distribution over the valid scored clips, or over
+    every window of them.
+
+    Per clip, a term's population is its stored column over the valid clips. Per window, it is the term's value over
+    every window of every valid clip, pooled, from replaying each valid clip with ``scorer``
+    (:meth:`PhysicsScorer.windows`). Windows of one clip overlap (4 s every 1 s by default), so the pool weighs each
+    frame up to length/stride (4) times, roughly uniformly except near a clip's ends, whose frames are in fewer
+    windows; and a clip weighs by its duration, where per clip every clip weighs the same.
 
     Args:
         corpus: a store scored by the physics scorer (``limmt score``).
@@ -164,13 +193,20 @@ def calibrate(corpus: Corpus, *, percentile: float = 95.0, roles: Mapping[str, s
         roles: term → role, overriding :data:`ROLES` for the terms given.
         factors: role → points lost at the boundary, overriding :data:`ROLE_FACTORS` for the roles given.
         column_roles: the scorer's column roles; its ``valid`` column (else ``keep``) says which clips count.
+        per: ``clip`` or ``window``, what each term's distribution is taken over (see :data:`PER`).
+        scorer: per window, the physics scorer whose windows and terms to replay with, best the one the store was
+            scored with (:func:`limmt.stages.score.scorer.stored_scorer`); default: the paper's settings for the
+            store's robot. Unused per clip.
+        on_clip: per window, called as ``on_clip(valid clips replayed, valid clips)`` before the first and after each.
 
     Raises:
-        LimmtError: the store has no physics scores, no clip passed the hard constraints, or a role or factor is
-            unusable.
+        LimmtError: the store has no physics scores, no clip passed the hard constraints, ``per`` is neither choice,
+            or a role or factor is unusable.
     """
     if not 0 < percentile <= 100:
         raise LimmtError(f"percentile must lie in (0, 100], got {percentile:g}")
+    if per not in PER:
+        raise UnknownChoiceError("per", per, PER)
     roles = {**ROLES, **(roles or {})}
     factors = {**ROLE_FACTORS, **(factors or {})}
     for role, factor in factors.items():
@@ -179,17 +215,24 @@ def calibrate(corpus: Corpus, *, percentile: float = 95.0, roles: Mapping[str, s
     terms, valid = _scores(corpus, column_roles)
     if not valid.any():
         raise LimmtError(f"{corpus.path}: no scored clip passed the hard constraints; nothing to calibrate on")
+    windows = None
+    if per == "window":
+        population, windows = _window_values(corpus, np.flatnonzero(valid),
+                                             scorer or PhysicsScorer(robot=corpus.robot), on_clip)
+    else:
+        population = {name: values[valid] for name, values in terms.items()}
     known = registered_terms()
     rows = {}
-    for name, values in terms.items():
+    for name, values in population.items():
         role = roles.get(name, "neutral")
         if role not in factors:
             raise UnknownChoiceError(f"role of term {name!r}", role, factors)
         term_class = known.get(name)
         default = term_class.Config.model_fields["weight"].default if term_class is not None else None
-        rows[name] = _term_row(name, values[valid & np.isfinite(values)], percentile, role, factors[role],
-                               term_class.unit if term_class is not None else "", default)
-    return Calibration(str(corpus.path), corpus.n_clips, int(valid.sum()), float(percentile), rows)
+        rows[name] = _term_row(name, values[np.isfinite(values)], percentile, role, factors[role],
+                               term_class.unit if term_class is not None else "", default, per)
+    return Calibration(str(corpus.path), corpus.n_clips, int(valid.sum()), per=per, windows=windows,
+                       percentile=float(percentile), terms=rows)
 
 
 def sensitivity_subsets(corpus: Corpus, *, keep_share: float = KEEP_SHARE,
@@ -305,14 +348,17 @@ class CalibrationRun:
 
 
 def calibrate_store(corpus: Corpus, *, percentile: float = 95.0, roles: Mapping[str, str] | None = None,
-                    column_roles: Mapping[str, str] = PhysicsScorer.roles, selections: bool = True,
-                    clusters: int = 20, cluster_column: str | None = None) -> CalibrationRun:
+                    column_roles: Mapping[str, str] = PhysicsScorer.roles, per: Literal["clip", "window"] = "clip",
+                    scorer: PhysicsScorer | None = None, on_clip: Callable[[int, int], None] | None = None,
+                    selections: bool = True, clusters: int = 20,
+                    cluster_column: str | None = None) -> CalibrationRun:
     """Calibrate the physics weights of ``corpus`` (:func:`calibrate`) and, with ``selections`` (the store open for
     writing), write the sensitivity subsets (:func:`sensitivity_subsets`) and the S_phy slices within clusters of
     similar motion (:func:`score_slices`) as selections made by the ``calibrate`` producer.
 
     Args:
-        percentile, roles, column_roles: as for :func:`calibrate`; ``column_roles`` also for the subsets and slices.
+        percentile, roles, column_roles, per, scorer, on_clip: as for :func:`calibrate`; ``column_roles`` also for
+            the subsets and slices, which are per clip whatever ``per``.
         clusters: how many k-means clusters to slice within (at most one per clip).
         cluster_column: an (N,) or (N, D) column to cluster by, e.g. ``embeddings/pae``; None: the joint position and
             speed statistics of :func:`clip_descriptors`.
@@ -320,7 +366,8 @@ def calibrate_store(corpus: Corpus, *, percentile: float = 95.0, roles: Mapping[
     Raises:
         LimmtError: as :func:`calibrate` does, or for a ``cluster_column`` the store does not have.
     """
-    calibration = calibrate(corpus, percentile=percentile, roles=roles, column_roles=column_roles)
+    calibration = calibrate(corpus, percentile=percentile, roles=roles, column_roles=column_roles, per=per,
+                            scorer=scorer, on_clip=on_clip)
     if not selections:
         return CalibrationRun(calibration, {})
     features = corpus.read_column(cluster_column) if cluster_column else clip_descriptors(corpus)
@@ -352,6 +399,24 @@ def _scores(corpus: Corpus, column_roles: Mapping[str, str]) -> tuple[dict[str, 
     return terms, _require(corpus, column_roles.get("valid", column_roles["keep"]), False).astype(bool)
 
 
+def _window_values(corpus: Corpus, clips: np.ndarray, scorer: PhysicsScorer,
+                   on_clip: Callable[[int, int], None] | None) -> tuple[dict[str, np.ndarray], int]:
+    """Every term of ``scorer`` over every window of the clips ``clips`` ((M,) indices), pooled: term name (sorted)
+    → (n,) float64 in the term's unit, and the number of windows n."""
+    pooled: dict[str, list[np.ndarray]] = {term.name: [] for term in scorer.terms}
+    count = 0
+    if on_clip is not None:
+        on_clip(0, len(clips))
+    for done, clip in enumerate(corpus.iter_clips(clips), start=1):
+        windows = scorer.windows(clip)
+        for name, values in windows.values.items():
+            pooled[name].append(values)
+        count += len(windows.starts)
+        if on_clip is not None:
+            on_clip(done, len(clips))
+    return {name: np.concatenate(pooled[name]).astype(np.float64) for name in sorted(pooled)}, count
+
+
 def _require(corpus: Corpus, path: str, fill: float | bool) -> np.ndarray:
     """Column ``path`` as (N,); clips appended after it was written get ``fill`` (they are not scored yet)."""
     try:
@@ -364,12 +429,13 @@ def _require(corpus: Corpus, path: str, fill: float | bool) -> np.ndarray:
 
 
 def _term_row(name: str, values: np.ndarray, percentile: float, role: str, factor: float, unit: str,
-              default: float | None) -> TermCalibration:
-    """The distribution and calibrated weight of one term from its (n,) finite values over the valid clips."""
+              default: float | None, per: str) -> TermCalibration:
+    """The distribution and calibrated weight of one term from its (n,) finite values over the valid clips, or their
+    windows (``per``: clip or window, as the notes say)."""
     if not len(values):
         nan = math.nan
         return TermCalibration(name, unit, role, 0, nan, {f"p{p}": nan for p in PERCENTILES}, nan, nan, factor, None,
-                               default, "no valid clip has a value: keep the default weight")
+                               default, f"no valid {per} has a value: keep the default weight")
     # Values a millionth of the largest are rounding noise of a clean clip (a sole 1e-8 m into the floor), not a
     # small artifact: they count as zero, or a percentile of them would make an absurd weight.
     noise = NOISE_SHARE * float(np.abs(values).max())
@@ -380,7 +446,7 @@ def _term_row(name: str, values: np.ndarray, percentile: float, role: str, facto
     if boundary > noise:
         weight = factor / boundary
     else:  # most clips are free of this artifact, so the percentile cannot tell what an acceptable amount is
-        note = f"zero on {100 * (1 - nonzero):.1f} % of clips: keep the default weight"
+        note = f"zero on {100 * (1 - nonzero):.1f} % of {per}s: keep the default weight"
     return TermCalibration(name, unit, role, len(values), nonzero,
                            {f"p{p}": float(np.percentile(values, p)) for p in PERCENTILES}, float(values.max()),
                            boundary, factor, weight, default, note)

@@ -7,14 +7,17 @@ Columns: ``scores/physics/<term>`` for every registered term (in the term's unit
 role ``reason``).
 
 Every term is also computed over sliding windows of the clip (4 s every 1 s by default), each scored as a clip of its
-own: ``scores/physics/worst_window_s_phy`` and ``worst_window_start_s`` (s) say which stretch is worst. The paper
-scores seconds-long AMASS clips and 576-frame LaFAN1 cuts; over a long clip the mean dilutes a bad stretch (20 s of
-hovering in a 261 s walk costs the clip 3.5 points), which the worst window shows. ``keep_rule: window`` drops a
-clip whose worst window is below the threshold, and its reason names that window.
+own: ``scores/physics/worst_window_s_phy`` (role ``worst_window_score``) and ``worst_window_start_s`` (s; role
+``worst_window_start``) say which stretch is worst. The paper scores seconds-long AMASS clips and 576-frame LaFAN1
+cuts; over a long clip the mean dilutes a bad stretch (20 s of hovering in a 261 s walk costs the clip 3.5 points),
+which the worst window shows. ``keep_rule: window`` drops a clip whose worst window is below the threshold, and its
+reason names that window. :meth:`PhysicsScorer.windows` gives every window of a clip (:class:`ClipWindows`), for
+trimming (:mod:`limmt.stages.score.trim`) and per-window calibration (:mod:`limmt.stages.score.calibrate`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -105,6 +108,23 @@ class PhysicsConfig(BaseModel):
         return self
 
 
+@dataclass(frozen=True)
+class ClipWindows:
+    """Everything about one clip's sliding windows, each scored as a clip of its own.
+
+    Attributes:
+        starts: (W,) int64 first frame of each window (:meth:`PhysicsScorer.window_starts`).
+        length: frames per window (the clip's length when it is shorter than a window).
+        values: term name → (W,) float64 value of the term over each window, in the term's unit.
+        s_phy: (W,) float64 S_phy of each window.
+    """
+
+    starts: np.ndarray
+    length: int
+    values: dict[str, np.ndarray]
+    s_phy: np.ndarray
+
+
 def _costs(values: dict[str, float], losses: dict[str, float]) -> str:
     """The three largest losses, as ``name value (-points)``, leaving out those under 0.05 points (printed as 0.0)."""
     worst = sorted((loss, name) for name, loss in losses.items() if loss >= 0.05)[::-1][:3]
@@ -125,7 +145,8 @@ class PhysicsScorer(Scorer):
     description = "physical feasibility S_phy from a MuJoCo replay (paper §3.1)"
     Config = PhysicsConfig
     roles = {"keep": COLUMN_PREFIX + "keep", "valid": COLUMN_PREFIX + "valid", "score": COLUMN_PREFIX + "s_phy",
-             "reason": COLUMN_PREFIX + "reason"}
+             "reason": COLUMN_PREFIX + "reason", "worst_window_score": COLUMN_PREFIX + "worst_window_s_phy",
+             "worst_window_start": COLUMN_PREFIX + "worst_window_start_s"}
 
     def __init__(self, config: PhysicsConfig | None = None, robot: RobotSpec | str = "g1") -> None:
         super().__init__(config, robot)
@@ -159,18 +180,16 @@ class PhysicsScorer(Scorer):
         losses = {term.name: term.weight * values[term.name] for term in self.terms}
         return values, losses, 100.0 - sum(losses.values())
 
-    def _weigh_windows(self, replay: Replay) -> tuple[np.ndarray, int, dict[str, np.ndarray], np.ndarray]:
-        """The (W,) first frames of ``replay``'s windows, their length in frames (the clip's when it is shorter),
-        every term's (W,) values over them and their (W,) S_phy."""
+    def _weigh_windows(self, replay: Replay) -> ClipWindows:
+        """``replay``'s windows: their first frames, length, every term's values and S_phy."""
         starts = self.window_starts(replay.length, replay.fps)
         length = min(self._window_frames(replay.fps), replay.length)
         values = {term.name: term.windows(replay, self.robot, starts, length) for term in self.terms}
-        return starts, length, values, 100.0 - sum(term.weight * values[term.name] for term in self.terms)
+        return ClipWindows(starts, length, values, 100.0 - sum(term.weight * values[term.name] for term in self.terms))
 
-    def window_scores(self, clip: Clip) -> tuple[np.ndarray, np.ndarray, int]:
-        """The (W,) first frames of the clip's windows, their (W,) S_phy and the window length in frames."""
-        starts, length, _, s_phy = self._weigh_windows(self.replayer.replay(clip.qpos, clip.fps))
-        return starts, s_phy, length
+    def windows(self, clip: Clip) -> ClipWindows:
+        """The clip's windows (replayed here): first frames, length, every term's values and S_phy."""
+        return self._weigh_windows(self.replayer.replay(clip.qpos, clip.fps))
 
     def _window_frames(self, fps: float) -> int:
         return max(1, round(self.config.windows.length_s * fps))
@@ -188,10 +207,10 @@ class PhysicsScorer(Scorer):
         config = self.config
         replay = self.replayer.replay(clip.qpos, clip.fps)
         values, losses, s_phy = self._weigh(replay)
-        starts, length, window_values, window_s_phy = self._weigh_windows(replay)
-        worst = int(np.argmin(window_s_phy))
-        worst_s_phy, worst_start = float(window_s_phy[worst]), int(starts[worst])
-        worst_values = {name: float(value[worst]) for name, value in window_values.items()}
+        windows = self._weigh_windows(replay)
+        worst = int(np.argmin(windows.s_phy))
+        worst_s_phy, worst_start = float(windows.s_phy[worst]), int(windows.starts[worst])
+        worst_values = {name: float(value[worst]) for name, value in windows.values.items()}
         worst_losses = {term.name: term.weight * worst_values[term.name] for term in self.terms}
         problems = []
         duration = clip.length / clip.fps
@@ -205,7 +224,8 @@ class PhysicsScorer(Scorer):
             problems.append(f"S_phy {s_phy:.1f} < {config.threshold:g}: {_costs(values, losses)}")
         elif valid and config.keep_rule == "window" and worst_s_phy < config.threshold:
             start_s = worst_start / clip.fps
-            problems.append(f"window {start_s:.1f}-{start_s + length / clip.fps:.1f} s: S_phy {worst_s_phy:.1f} < "
+            stop_s = start_s + windows.length / clip.fps
+            problems.append(f"window {start_s:.1f}-{stop_s:.1f} s: S_phy {worst_s_phy:.1f} < "
                             f"{config.threshold:g}: {_costs(worst_values, worst_losses)}")
         row: dict[str, Any] = {COLUMN_PREFIX + name: value for name, value in values.items()}
         row.update({
@@ -224,8 +244,8 @@ class PhysicsScorer(Scorer):
     def summary(self, values: dict[str, np.ndarray], names: np.ndarray, worst: int = 10) -> dict[str, Any]:
         """Kept and dropped counts (``invalid``: failed a hard constraint; ``failed``: scoring raised), per-term
         percentiles, ``mean_loss`` (S_phy points), ``decisive`` (clips below the threshold whose largest loss it is)
-        and ``limit`` (the value past which the term makes a clip invalid, None for most), and the dropped clips with
-        the lowest S_phy (failures first)."""
+        and ``limit`` (the value past which the term makes a clip invalid, None for most), the dropped clips with
+        the lowest S_phy (failures first), the threshold and ``window_s``, the window length (s)."""
         keep, valid = values[COLUMN_PREFIX + "keep"], values[COLUMN_PREFIX + "valid"]
         s_phy, reason = values[COLUMN_PREFIX + "s_phy"], values[COLUMN_PREFIX + "reason"]
         failed = np.array([text.startswith(FAILED) for text in reason.tolist()], dtype=bool)
@@ -248,4 +268,5 @@ class PhysicsScorer(Scorer):
         dropped_clips = np.flatnonzero(~keep)  # failures first, then the lowest S_phy
         order = dropped_clips[np.argsort(np.where(failed, -np.inf, s_phy)[dropped_clips], kind="stable")]
         rows = [{"clip": str(names[i]), "s_phy": float(s_phy[i]), "reason": str(reason[i])} for i in order[:worst]]
-        return {"counts": counts, "terms": terms, "worst": rows, "threshold": self.config.threshold}
+        return {"counts": counts, "terms": terms, "worst": rows, "threshold": self.config.threshold,
+                "window_s": self.config.windows.length_s}

@@ -141,22 +141,23 @@ def _load_checkpoint(path: Path, producer: Producer, table: _Table) -> int:
 
 
 @functools.lru_cache(maxsize=4)
-def _reader(store: str, n_frames: int) -> Corpus:
-    # Keyed by the frame count too, so a long-lived (Dask) worker never serves clips from an older state of a store.
+def _reader(store: str, state: str) -> Corpus:
+    # Kept open across a worker's tasks (a fresh open reads the clip table again, ~0.1 s), keyed by the store's state
+    # so that a store grown or made again at the same path is never served stale.
     return Corpus.open(store)
 
 
 @dataclass(frozen=True)
 class _Task:
     store: str
-    n_frames: int
+    state: str
     scorer: Scorer
     clips: np.ndarray
 
 
 def _run_task(task: _Task) -> tuple[list[dict[str, Any]], int]:
     """Score one task's clips in a worker; returns the rows and how many of them are failures."""
-    corpus = _reader(task.store, task.n_frames)
+    corpus = _reader(task.store, task.state)
     rows, failed = [], 0
     for clip in corpus.iter_clips(task.clips):
         try:
@@ -196,7 +197,7 @@ def score_corpus(corpus: Corpus, scorer: Scorer, executor: Executor, *, resume: 
         if frames_per_task is None:
             share = int(lengths.sum()) // (8 * executor.workers)
             frames_per_task = max(2_000, min(50_000, share))
-        tasks = [_Task(str(corpus.path), corpus.n_frames, scorer, todo[group])
+        tasks = [_Task(str(corpus.path), corpus.state, scorer, todo[group])
                  for group in split_tasks(lengths, frames_per_task)]
         scored = frames = failed = 0
         total_frames = int(lengths.sum())

@@ -29,6 +29,9 @@ ROLES = {
     "valid": "bool: the clip passed the hard constraints; the candidates when the filter is ablated",
     "score": "float: the clip's quality, larger is better (S_phy for physics); what score-ranked samplers rank by",
     "reason": "str: why a clip was dropped, empty when kept",
+    "worst_window_score": "float: the score of the clip's worst stretch, a window scored as a clip of its own, on the "
+                          "score's scale",
+    "worst_window_start": "float, s: where in the clip that stretch begins",
 }
 """The roles a scorer's columns can play for the other stages, and what each means."""
 
@@ -91,7 +94,8 @@ class Scorer(ABC):
         - ``terms``: rows of per-term figures, each with ``term``, ``unit`` and ``column`` (its store path), and
           ``weight``, ``decisive`` (dropped clips it decided) where the scorer weighs terms;
         - ``worst``: rows about the worst clips (``clip``, and ``score``/``reason`` where the scorer has them);
-        - ``threshold``: the ``score`` a clip needs to be kept, where there is one.
+        - ``threshold``: the ``score`` a clip needs to be kept, where there is one;
+        - ``window_s``: the length (s) of the windows behind the ``worst_window_*`` roles, where the scorer has them.
 
         The default counts the clips its ``keep`` column keeps."""
         keep = np.asarray(values[self.roles["keep"]], dtype=bool)

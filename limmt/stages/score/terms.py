@@ -109,17 +109,24 @@ class VelocityViolation(PenaltyTerm):
     Config = VelocityConfig
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
-        excess = np.abs(replay.joint_vel) - robot.velocity_limits
-        over = excess > 0
-        return float(excess[over].mean()) if over.any() else 0.0
+        excess, count = self._per_frame(replay, robot)
+        return float(excess.sum() / count.sum()) if count.any() else 0.0
 
     def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
-        excess = np.abs(replay.joint_vel) - robot.velocity_limits
-        over = excess > 0
+        excess, count = self._per_frame(replay, robot)
         # Window sums of the excess and of the samples over, from the per-frame ones.
-        total = window_means(np.where(over, excess, 0.0).sum(axis=1), starts, length)
-        count = window_means(over.sum(axis=1).astype(np.float64), starts, length)
-        return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
+        total, samples = window_means(excess, starts, length), window_means(count, starts, length)
+        return np.divide(total, samples, out=np.zeros_like(total), where=samples > 0)
+
+    @staticmethod
+    def _per_frame(replay: Replay, robot: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
+        """(T,) per frame, the summed excess of the joints over their limits (rad/s) and how many are over."""
+        def compute() -> tuple[np.ndarray, np.ndarray]:
+            excess = np.abs(replay.joint_vel) - robot.velocity_limits
+            over = excess > 0
+            return np.where(over, excess, 0.0).sum(axis=1), over.sum(axis=1).astype(np.float64)
+
+        return replay.memo(("velocity_excess", robot.name), compute)
 
 
 class FootSlidingConfig(TermConfig):
@@ -212,19 +219,15 @@ class Jerk(PenaltyTerm):
     Config = JerkConfig
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
-        rate = self.config.rate_hz
-        joints = resample(replay.joint_pos, replay.fps, rate)
-        if joints.shape[0] < 4:
-            return 0.0
-        return float(np.abs(np.diff(joints, 3, axis=0)).mean() * rate**3 / 100.0)
+        jerk = self._per_sample(replay)
+        return float(jerk.mean()) if jerk.size else 0.0
 
     def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
         """Each window's mean over the third differences of the whole clip's resampled tracks that lie within it."""
         rate = self.config.rate_hz
-        joints = resample(replay.joint_pos, replay.fps, rate)
-        if joints.shape[0] < 4:
+        jerk = self._per_sample(replay)  # (T'-3,): samples k..k+3
+        if not jerk.size:
             return np.zeros(starts.size)
-        jerk = np.abs(np.diff(joints, 3, axis=0)).mean(axis=1) * rate**3 / 100.0  # (T'-3,): samples k..k+3
         # A difference lies within the window when its four samples do: sample times k/rate in [start, stop) / fps.
         first = np.ceil(starts * rate / replay.fps - 1e-9).astype(np.int64)
         last = np.floor((np.minimum(starts + length, replay.length) - 1) * rate / replay.fps + 1e-9).astype(np.int64)
@@ -233,6 +236,19 @@ class Jerk(PenaltyTerm):
         begin = np.clip(first, 0, jerk.size)
         sums = total[np.clip(begin + count, 0, jerk.size)] - total[begin]
         return np.divide(sums, count, out=np.zeros(starts.size), where=count > 0)
+
+    def _per_sample(self, replay: Replay) -> np.ndarray:
+        """(T'-3,) the mean |Δ³q|·rate³ over the joints (100 rad/s³) at each sample of the tracks resampled to
+        ``rate_hz``, the first of the four it spans; empty when fewer than four samples."""
+        rate = self.config.rate_hz
+
+        def compute() -> np.ndarray:
+            joints = resample(replay.joint_pos, replay.fps, rate)
+            if joints.shape[0] < 4:
+                return np.empty(0)
+            return np.abs(np.diff(joints, 3, axis=0)).mean(axis=1) * rate**3 / 100.0
+
+        return replay.memo(("jerk", rate), compute)
 
 
 BUILTIN_TERMS = (Floating, Penetration, VelocityViolation, FootSliding, SelfCollision, Jerk)

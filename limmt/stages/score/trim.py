@@ -1,7 +1,7 @@
 """Salvage: a store of the good stretches of a corpus's clips, cut where the physics scorer's windows fail.
 
 Neither the paper nor PHC keeps part of a clip: a long take with one bad stretch is dropped whole, or kept with it.
-:func:`trim_corpus` scores every window of every clip (:meth:`PhysicsScorer.window_scores`), takes out the frames of
+:func:`trim_corpus` scores every window of every clip (:meth:`PhysicsScorer.windows`), takes out the frames of
 each window below the threshold, and keeps each remaining stretch at least ``min_frames`` long as a clip of its own
 in a segment store (:mod:`limmt.formats.segments`: the parent's frames shared, ``clips/parent`` and
 ``clips/parent_start`` recorded). A clip without a failing window comes through whole.
@@ -41,10 +41,10 @@ def trim_corpus(corpus: Corpus, path: str | Path, scorer: PhysicsScorer | None =
     scorer = scorer or PhysicsScorer()
     pieces = []
     for index, clip in enumerate(corpus.iter_clips()):
-        starts, s_phy, length = scorer.window_scores(clip)
+        windows = scorer.windows(clip)
         least = min_frames if min_frames is not None else max(1, round(scorer.config.windows.length_s * clip.fps))
-        pieces += [Segment(index, a, b) for a, b in good_stretches(clip.length, starts, s_phy, length,
-                                                                   scorer.config.threshold, least)]
+        pieces += [Segment(index, a, b) for a, b in good_stretches(clip.length, windows.starts, windows.s_phy,
+                                                                   windows.length, scorer.config.threshold, least)]
         if on_clip is not None:
             on_clip(index + 1)
     details = {"threshold": scorer.config.threshold, "min_frames": min_frames, **(provenance or {})}

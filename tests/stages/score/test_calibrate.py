@@ -289,3 +289,68 @@ def test_a_column_to_cluster_by_may_be_one_dimensional(scored):
         "clusters_from"] == "labels/group"
     with pytest.raises(LimmtError, match="has no column 'embeddings/pae'"):
         calibrate_store(corpus, cluster_column="embeddings/pae")
+
+
+@pytest.fixture(scope="module")
+def hovering(tmp_path_factory) -> Corpus:
+    """Six clean 5 s clips, one 30 s clip with 4 s of hovering in the middle and a 0.4 s (invalid) clip, scored."""
+    scoring = pytest.importorskip("limmt.stages.score.run")
+    from limmt.formats.clip import Clip
+    from limmt.pipeline.executor import InlineExecutor
+    from limmt.stages.score.physics import PhysicsScorer
+    from tests.poses import ROBOT, standing
+
+    long = standing(900)
+    long[400:520, 2] += 0.3
+    corpus = Corpus.create(tmp_path_factory.mktemp("hover") / "c.zarr", ROBOT)
+    with corpus.writer() as writer:
+        for i in range(6):
+            still = standing(150)
+            still[:, 0] += i  # stood elsewhere: the store takes the same frames once
+            writer.append(Clip(name=f"still{i}", fps=30.0, qpos=still, source="test"))
+        writer.append(Clip(name="hover", fps=30.0, qpos=long, source="test"))
+        writer.append(Clip(name="short", fps=30.0, qpos=standing(12), source="test"))
+    scoring.score_corpus(corpus, PhysicsScorer(), InlineExecutor())
+    corpus.refresh()
+    return corpus
+
+
+def test_per_window_the_bad_stretch_of_a_long_clip_is_not_diluted(hovering):
+    per_clip, per_window = calibrate(hovering), calibrate(hovering, per="window")
+    assert (per_clip.per, per_clip.windows) == ("clip", None) and per_window.per == "window"
+    assert per_clip.valid == per_window.valid == 7  # the short clip failed a hard constraint
+    clip_row, window_row = per_clip.terms["floating"], per_window.terms["floating"]
+    assert clip_row.max == pytest.approx(120 / 900, abs=0.01)  # the clip mean: 4 s of 30
+    assert window_row.max > 0.5  # a window holding most of the hover
+    assert window_row.boundary > 3 * clip_row.boundary > 0
+    assert window_row.weight < clip_row.weight  # so the per-window weight is lighter
+    assert list(per_window.terms) == list(per_clip.terms)
+
+
+def test_per_window_the_population_is_every_window_of_every_valid_clip(hovering):
+    from limmt.stages.score.physics import PhysicsScorer
+
+    valid = hovering.read_column("scores/physics/valid")
+    lengths, fps = hovering.clip_column("length"), hovering.clip_column("fps")
+
+    def window_count(scorer: PhysicsScorer) -> int:
+        return sum(len(scorer.window_starts(int(lengths[i]), float(fps[i]))) for i in np.flatnonzero(valid))
+
+    calls = []
+    calibration = calibrate(hovering, per="window", on_clip=lambda done, total: calls.append((done, total)))
+    assert calibration.windows == window_count(PhysicsScorer()) == 6 * 2 + 27
+    assert all(row.count == calibration.windows for row in calibration.terms.values())
+    assert calls == [(done, 7) for done in range(8)]
+    assert calibration.weights_block().startswith(f"# physics weights calibrated from 39 windows of 7 valid clips of "
+                                                  f"{hovering.path}:")
+    data = calibration.to_dict()
+    assert (data["per"], data["windows"]) == ("window", 39)
+    json.dumps(data, allow_nan=False)
+    shorter = PhysicsScorer(PhysicsConfig(windows={"length_s": 2.0}))  # the scorer's windows are the ones counted
+    assert calibrate(hovering, per="window", scorer=shorter).windows == window_count(shorter) > 39
+
+
+def test_per_must_be_clip_or_window(scored):
+    corpus, _ = scored
+    with pytest.raises(LimmtError, match="unknown per 'frame'; choose one of: clip, window"):
+        calibrate(corpus, per="frame")

@@ -48,7 +48,9 @@ def test_a_still_standing_clip_is_kept_with_a_full_score(scorer):
                            "reason"}
     assert result["worst_window_s_phy"] == pytest.approx(100.0, abs=0.01)
     assert PhysicsScorer.roles == {"keep": COLUMN_PREFIX + "keep", "valid": COLUMN_PREFIX + "valid",
-                                   "score": COLUMN_PREFIX + "s_phy", "reason": COLUMN_PREFIX + "reason"}
+                                   "score": COLUMN_PREFIX + "s_phy", "reason": COLUMN_PREFIX + "reason",
+                                   "worst_window_score": COLUMN_PREFIX + "worst_window_s_phy",
+                                   "worst_window_start": COLUMN_PREFIX + "worst_window_start_s"}
 
 
 def test_s_phy_is_100_minus_the_weighted_terms(scorer):
