@@ -29,10 +29,11 @@ def _term_role(value: str) -> tuple[str, str]:
 @analyze.command("ars")
 @click.argument("store", type=click.Path(path_type=Path))
 @click.option("--embedding", help="Use embeddings/<EMBEDDING> [default: the store's only embedding]")
-@click.option("--no-filter", is_flag=True, help="Over every valid clip, not only the kept ones.")
+@click.option("--candidates", type=click.Choice(["kept", "valid", "all"]), default="kept", show_default=True,
+              help="Over the clips Stage I kept, those that passed its hard constraints, or all clips.")
 @scorer_option
 @json_option
-def analyze_ars(store: Path, embedding: str | None, no_filter: bool, scorer_name: str, json_: bool) -> None:
+def analyze_ars(store: Path, embedding: str | None, candidates: str, scorer_name: str, json_: bool) -> None:
     """Adaptive Ratio Selection: d_eff (principal components for 95 % of the variance of the candidates'
     standardised embeddings), EDR = d_eff/D, and the ratio r* = 0.5·EDR² with the count it selects."""
     from limmt.formats.corpus import Corpus
@@ -40,7 +41,7 @@ def analyze_ars(store: Path, embedding: str | None, no_filter: bool, scorer_name
     from limmt.stages.select.sampler import SamplerConfig, corpus_ars
 
     roles = scorer_roles(get_registry(), scorer_name)
-    config = SamplerConfig(embedding=embedding, physics_filter=not no_filter, ratio="auto")
+    config = SamplerConfig(embedding=embedding, candidates=candidates, ratio="auto")
     result = corpus_ars(Corpus.open(store), config, roles)
     if json_:
         print_json(dataclasses.asdict(result))

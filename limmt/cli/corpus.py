@@ -1,5 +1,5 @@
-"""``limmt corpus``: create, inspect and check corpus stores (import, synth, segment, trim, info, ls, validate, show,
-export)."""
+"""``limmt corpus``: create, inspect and check corpus stores (import, synth, split, segment, subset, merge, trim,
+mirror, info, ls, validate, show, export)."""
 
 from __future__ import annotations
 
@@ -107,6 +107,34 @@ def corpus_synth(clips: int, seed: int, store: Path, fps: float, artifact_share:
     err.print(f"Wrote {written.n_clips} synthetic clips ({written.n_frames} frames) to {store}", highlight=False)
 
 
+@corpus.command("split")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--test", "test_share", type=click.FloatRange(0, 1, min_open=True, max_open=True), required=True,
+              help="Share of the clips to hold out as test, e.g. 0.2.")
+@click.option("--by", type=click.Choice(["file", "source", "clip"]), default="file", show_default=True,
+              help="What stays together: every clip of one source file (segments of one take, a clip and its mirror), "
+                   "of one source, or one clip with its segments and mirrored copy.")
+@click.option("--seed", type=int, default=0, show_default=True, help="The same seed holds out the same groups.")
+@click.option("--force", is_flag=True, help="Replace a split the store holds already (e.g. AMASS's official one).")
+@json_option
+def corpus_split(store: Path, test_share: float, by: str, seed: int, force: bool, json_: bool) -> None:
+    """Hold out a share of STORE's clips as the test split (clips/split: train or test), whole groups at a time.
+    The embedder then trains on train clips, samplers choose among them, and `limmt track` evaluates on the test
+    clips Stage I keeps."""
+    from limmt.formats.corpus import Corpus
+    from limmt.formats.splits import split_corpus
+
+    done = split_corpus(Corpus.open(store, writable=True), test_share, by=by, seed=seed, force=force)
+    summary = {"store": str(store), "by": by, "seed": seed, "clips": done.counts, "test_groups": done.test_groups,
+               "groups": done.groups}
+    if json_:
+        print_json(summary)
+        return
+    total = sum(done.counts.values())
+    err.print(f"{store}: " + ", ".join(f"{count:,} {name} ({count / total:.1%})" for name, count in done.counts.items())
+              + f"; {done.test_groups:,} of {done.groups:,} groups (by {by}) held out", highlight=False)
+
+
 @corpus.command("segment")
 @click.argument("store", type=click.Path(path_type=Path))
 @click.option("--frames", type=click.IntRange(min=1), required=True,
@@ -139,6 +167,84 @@ def corpus_segment(store: Path, frames: int, overlap: int, min_frames: int | Non
               highlight=False)
 
 
+@corpus.command("subset")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--selection", help="Take the clips of this stored selection.")
+@click.option("--where", "expr", metavar="EXPR",
+              help="Take the clips for which EXPR holds, e.g. 'source == \"amass\" and scores/physics/s_phy >= 95': "
+                   "clip columns and (N,) derived columns by path; and, or, not, == != < <= > >=, in (...).")
+@click.option("--out", "out_store", required=True, type=click.Path(path_type=Path), help="The store to create.")
+@json_option
+def corpus_subset(store: Path, selection: str | None, expr: str | None, out_store: Path, json_: bool) -> None:
+    """Copy some of STORE's clips, in its order, into a new store: those of --selection NAME or those --where EXPR
+    selects (exactly one of the two). Frames are copied (a segment store's subset shares its frames, as STORE does),
+    derived columns sliced with their producers, selections narrowed to the subset's clips and renumbered."""
+    from limmt.formats.subset import subset_corpus
+    from limmt.formats.where import clips_where
+
+    if (selection is None) == (expr is None):
+        raise click.UsageError("give exactly one of --selection NAME and --where EXPR")
+    parent = _open(store)
+    if selection is not None:
+        clips, chosen_by = parent.read_selection(selection), {"selection": selection}
+    else:
+        clips, chosen_by = clips_where(parent, expr), {"where": expr}
+        if not clips.size:
+            raise LimmtError(f"--where {expr!r} holds for none of the {parent.n_clips:,} clips of {store}; nothing "
+                             f"written")
+    with progress_bar("[bold]Copying clips") as progress:
+        task = progress.add_task("", total=int(clips.size))
+        made = subset_corpus(parent, clips, out_store, provenance={**provenance(), **chosen_by},
+                             on_clip=lambda done, total: progress.update(task, completed=done, total=total))
+    record = made.provenance[-1]
+    summary = {"store": str(out_store), "of": str(store), **chosen_by, "clips": made.n_clips,
+               "of_clips": parent.n_clips, "frames": int(made.clip_column("length").sum()),
+               "shares_frames_with": made.attrs.get("segments_of"), "columns": [c.path for c in made.columns()],
+               "selections": [s.name for s in made.selections()], "dropped_columns": record["dropped_columns"],
+               "dropped_selections": record["dropped_selections"]}
+    if json_:
+        print_json(summary)
+        return
+    frames = f"{summary['frames']:,} frames" + (f", shared with {made.attrs['segments_of']}" if made.is_segments
+                                                 else "")
+    err.print(f"Wrote {made.n_clips:,} of {parent.n_clips:,} clips ({frames}) of {store} to {out_store}; derived "
+              f"columns: {len(summary['columns'])}, selections: {len(summary['selections'])}", highlight=False)
+    for path, why in summary["dropped_columns"].items():
+        err.print(f"  dropped column {path}: {why}", highlight=False)
+    if summary["dropped_selections"]:
+        err.print(f"  dropped selections with no clip in the subset: {', '.join(summary['dropped_selections'])}",
+                  highlight=False)
+
+
+@corpus.command("merge")
+@click.argument("stores", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--out", "out_store", required=True, type=click.Path(path_type=Path), help="The store to create.")
+@json_option
+def corpus_merge(stores: tuple[Path, ...], out_store: Path, json_: bool) -> None:
+    """Copy the clips of STORES, one store after another, into a new store; a clip an earlier store already gave
+    (the same clip_id: the same motion) is skipped. The stores must hold one kind of motion of one robot or skeleton.
+    A derived column is kept where every store has it from the same producer; selections are not kept."""
+    from limmt.formats.merge import merge_corpora
+
+    inputs = [_open(store) for store in stores]
+    with progress_bar("[bold]Merging") as progress:
+        task = progress.add_task("", total=sum(store.n_clips for store in inputs))
+        result = merge_corpora(inputs, out_store, provenance=provenance(),
+                               on_clip=lambda done, total: progress.update(task, completed=done, total=total))
+    summary = result.to_json()
+    if json_:
+        print_json(summary)
+        return
+    skipped = f"; skipped {summary['skipped']:,} already given" if summary["skipped"] else ""
+    sources = f"{len(stores)} stores" if len(stores) > 1 else str(stores[0])
+    err.print(f"Wrote {result.clips:,} clips ({summary['frames']:,} frames) of {sources} to {out_store}; derived "
+              f"columns: {len(result.columns)}{skipped}", highlight=False)
+    for path, why in result.dropped_columns.items():
+        err.print(f"  dropped column {path}: {why}", highlight=False)
+    for store, names in result.dropped_selections.items():
+        err.print(f"  dropped the selections of {store}: {', '.join(names)}", highlight=False)
+
+
 @corpus.command("trim")
 @click.argument("store", type=click.Path(path_type=Path))
 @click.option("--out", "out_store", required=True, type=click.Path(path_type=Path), help="The store to create.")
@@ -163,6 +269,32 @@ def corpus_trim(store: Path, out_store: Path, min_frames: int | None, json_: boo
         return
     err.print(f"Kept {made.n_clips:,} stretches ({summary['frames']:,} of {parent.n_frames:,} frames) of "
               f"{parent.n_clips:,} clips in {out_store}", highlight=False)
+
+
+@corpus.command("mirror")
+@click.argument("store", type=click.Path(path_type=Path))
+@click.option("--out", "out_store", required=True, type=click.Path(path_type=Path), help="The store to create.")
+@json_option
+def corpus_mirror(store: Path, out_store: Path, json_: bool) -> None:
+    """Write a new robot store holding every clip of STORE, then its mirror image (reflected in the x-z plane, left
+    and right swapped, named <name>~mirror, with its original's split). clips/mirrored flags the copies and
+    clips/parent names each copy's original (an original's is its own id)."""
+    from limmt.formats.mirror import check_mirrorable, mirror_corpus
+
+    parent = _open(store)
+    check_mirrorable(parent, out_store)
+    with progress_bar("[bold]Mirroring") as progress:
+        task = progress.add_task("", total=2 * parent.n_clips)
+        made = mirror_corpus(parent, out_store, provenance=provenance(),
+                             on_clip=lambda done: progress.update(task, completed=done))
+    mirrored = int(made.clip_column("mirrored").sum())
+    summary = {"store": str(out_store), "of": str(store), "clips": made.n_clips, "originals": made.n_clips - mirrored,
+               "mirrored": mirrored, "frames": made.n_frames}
+    if json_:
+        print_json(summary)
+        return
+    err.print(f"Wrote {made.n_clips:,} clips ({summary['originals']:,} of {store} and {mirrored:,} mirrored copies, "
+              f"{made.n_frames:,} frames) to {out_store}", highlight=False)
 
 
 @corpus.command("info")

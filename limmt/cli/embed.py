@@ -19,16 +19,18 @@ from limmt.plugins import get_registry
 @click.option("--checkpoint", "model", type=click.Path(path_type=Path),
               help="The model file to reuse, or to write after training (default: beside the store).")
 @click.option("--retrain", is_flag=True, help="Train even when the model file exists, and overwrite it.")
+@click.option("--split", help="Train on the kept clips of this split (clips/split); 'all': of every split. Every "
+                              "clip is embedded. [default: the --config block's split, else train]")
 @scorer_option
 @json_option
-def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bool, scorer_name: str,
+def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bool, split: str | None, scorer_name: str,
           json_: bool) -> None:
-    """Embed every clip of a scored corpus (Stage II) into embeddings/<embedder>, training the model on the clips
-    Stage I kept, or reusing a saved one.
+    """Embed every clip of a scored corpus (Stage II) into embeddings/<embedder>, training the model on the train
+    clips Stage I kept (held-out test clips never), or reusing a saved one.
 
     Prints how many clips were embedded and trained on, the training's final loss and the embedding's statistics."""
     from limmt.formats.corpus import Corpus
-    from limmt.pipeline.spec import load_stage
+    from limmt.pipeline.spec import EmbedSection, load_stage
     from limmt.stages.embed.embedder import make_embedder
     from limmt.stages.embed.run import embed_corpus, embed_summary
     from limmt.stages.score.scorer import scorer_roles
@@ -36,7 +38,10 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
     registry = get_registry()
     roles = scorer_roles(registry, scorer_name)  # an unknown scorer fails before the store is opened for writing
     corpus = Corpus.open(store, writable=True)
-    embedder = make_embedder(registry, load_stage(config_file, "embed") if config_file else None, corpus.robot)
+    block = load_stage(config_file, "embed") if config_file else None
+    stage_keys = set(EmbedSection.model_fields)
+    embedder = make_embedder(registry, block.model_dump(exclude=stage_keys) if block else None, corpus.robot)
+    trained_on = split or (block.split if block else "train") or "all"
     with progress_bar("[bold]{task.description}", TextColumn("{task.fields[loss]}")) as progress:
         task = progress.add_task(f"Training ({embedder.name})", total=None, loss="")
 
@@ -47,7 +52,8 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
         def embedding(done: int, total: int) -> None:
             progress.update(task, description=f"Embedding ({embedder.name})", completed=done, total=total, loss="")
 
-        run = embed_corpus(corpus, embedder, roles, model=model, retrain=retrain, on_fit_progress=fitting,
+        run = embed_corpus(corpus, embedder, roles, model=model, retrain=retrain,
+                           split=None if trained_on == "all" else trained_on, on_fit_progress=fitting,
                            on_embed_progress=embedding)
     summary = embed_summary(corpus, run)
     if json_:
@@ -55,7 +61,8 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
         return
     action = "trained on" if run.trained else "loaded (trained on"
     err.print(f"Embedded {run.clips:,} clips into {run.column} in {run.embed_seconds:.1f} s; model {action} "
-              f"{run.trained_on:,} kept clips{'' if run.trained else ')'} in {run.fit_seconds:.1f} s: {run.model}",
+              f"{run.trained_on:,} kept {trained_on} clips{'' if run.trained else ')'} in {run.fit_seconds:.1f} s: "
+              f"{run.model}",
               highlight=False)
     table = Table(show_header=False, box=None)
     for label, value in {**run.fit, **summary["embedding"]}.items():

@@ -1,5 +1,5 @@
-"""``limmt select``: Stage III, choosing a subset of the kept clips, with how the chosen clips compare to all
-candidates."""
+"""``limmt select``: Stage III, choosing a subset of the candidate clips (by default the kept clips of the train
+split), with how the chosen clips compare to all candidates."""
 
 from __future__ import annotations
 
@@ -31,7 +31,9 @@ def _ratio(value: str | None) -> float | str | None:
 @click.option("--count", type=click.IntRange(min=1), help="How many clips to choose, instead of a ratio.")
 @click.option("--name", "selection", help="The selection to write (default: the sampler's name).")
 @click.option("--embedding", help="Use embeddings/<EMBEDDING> [default: the store's only embedding]")
-@click.option("--no-filter", is_flag=True, help="Ablation: choose among every valid clip, not only the kept ones.")
+@click.option("--candidates", type=click.Choice(["kept", "valid", "all"]), default="kept", show_default=True,
+              help="Choose among the clips Stage I kept (GQS), those that passed its hard constraints (the filter "
+                   "ablated), or all clips (no Stage I needed, with a sampler that reads no score).")
 @click.option("--set", "options", multiple=True, metavar="KEY=VALUE",
               help="A sampler setting, e.g. --set alpha=0.9 or --set seed=3; repeatable.")
 @click.option("--config", "config_file", type=click.Path(path_type=Path),
@@ -40,12 +42,13 @@ def _ratio(value: str | None) -> float | str | None:
 @scorer_option
 @json_option
 def select(store: Path, sampler_name: str, ratio: str | None, count: int | None, selection: str | None,
-           embedding: str | None, no_filter: bool, options: tuple[str, ...], config_file: Path | None,
+           embedding: str | None, candidates: str, options: tuple[str, ...], config_file: Path | None,
            scorer_name: str, json_: bool) -> None:
-    """Choose a subset of the kept clips (Stage III) and write it as selections/<NAME>.
+    """Choose a subset of the candidate clips (Stage III) and write it as selections/<NAME>.
 
-    Prints how many clips were chosen, by source and by behaviour label when the store has one, and their
-    complexity and score next to those of all candidates."""
+    The candidates are the --candidates clips of the train split (--set split=test, or split=null for any) that no
+    exclusion list names (--set 'exclude={names_file: FILE}'). Prints how many clips were chosen, by source and by
+    behaviour label when the store has one, and their complexity and score next to those of all candidates."""
     from limmt.formats.corpus import Corpus
     from limmt.pipeline.spec import load_stage
     from limmt.stages.score.scorer import scorer_roles
@@ -57,7 +60,7 @@ def select(store: Path, sampler_name: str, ratio: str | None, count: int | None,
     if config_file:
         plans = {name: make_sampler(registry, block) for name, block in load_stage(config_file, "select").items()}
     else:
-        settings = {"type": sampler_name, "embedding": embedding, "physics_filter": not no_filter}
+        settings = {"type": sampler_name, "embedding": embedding, "candidates": candidates}
         settings.update({"ratio": _ratio(ratio)} if ratio is not None else {})
         settings.update({"count": count} if count is not None else {})
         settings.update(parse_settings(options))
@@ -80,8 +83,14 @@ def _print_selection(report: dict[str, Any]) -> None:
     ars = report["ars"]
     sized = (f" (ARS: d_eff {ars['d_eff']}/{ars['dimension']}, EDR {ars['edr']:.2f}, ratio {ars['ratio']:.3f})"
              if ars else "")
-    err.print(f"selections/{report['selection']}: {report['chosen']:,} of {report['candidates']:,} candidates by "
-              f"{report['sampler']}{sized}", highlight=False)
+    split = f" {report['split']}" if report["split"] is not None else ""
+    err.print(f"selections/{report['selection']}: {report['chosen']:,} of {report['candidates']:,} candidates "
+              f"({report['pool']}{split} clips) by {report['sampler']}{sized}", highlight=False)
+    if (exclusion := report["exclusion"]) is not None:
+        unmatched = (f"; {exclusion['unmatched']:,} name no clip, e.g. {', '.join(exclusion['unmatched_first'][:3])}"
+                     if exclusion["unmatched"] else "")
+        err.print(f"excluded {exclusion['excluded']:,} clips named in {exclusion['names_file']} "
+                  f"({exclusion['entries']:,} names{unmatched})", highlight=False)
     for key in [k for k in report if k.startswith("by_")]:
         table = Table(title=key.replace("_", " "), title_justify="left")
         for header in ("", "chosen", "candidates", "share chosen"):

@@ -16,10 +16,15 @@ from limmt.plugins import get_registry
 @click.command("track")
 @click.argument("store", type=click.Path(path_type=Path))
 @click.option("--tracker", "tracker_name", required=True, help="The tracker (`limmt plugins` lists them).")
-@click.option("--selection", help="Train on this stored selection [default: every clip Stage I kept; every clip of an "
-                                  "unscored store].")
+@click.option("--selection", help="Train on this stored selection [default: every train-split clip Stage I kept; "
+                                  "of an unscored store, every train-split clip].")
 @click.option("--test", metavar="SEL|STORE", help="Evaluate on this selection of STORE, or on the kept clips of "
-                                                  "another store [default: the training clips].")
+                                                  "another store [default: the kept clips of the --split split].")
+@click.option("--split", default="test", show_default=True,
+              help="Without --test, evaluate on the clips of this split (clips/split) that Stage I kept.")
+@click.option("--allow-overlap", is_flag=True,
+              help="Allow test clips that are training clips too (and, with no test split, evaluate on the training "
+                   "clips): a feasibility probe, not a held-out evaluation.")
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="A tracker setting, the value read as YAML, e.g. --set format=beyondmimic_npz; repeatable.")
 @click.option("--seed", type=int, help="The tracker's seed setting [default: 0, for a tracker that has one].")
@@ -30,9 +35,10 @@ from limmt.plugins import get_registry
               help="Where the tracker trains and evaluates (WORKDIR/seed-N/train, WORKDIR/seed-N/evaluate) and the "
                    "results go (WORKDIR/metrics.json) [default: STORE.track/TRACKER].")
 @json_option
-def track(store: Path, tracker_name: str, selection: str | None, test: str | None, settings: tuple[str, ...],
-          seed: int | None, rule: str, workdir: Path | None, json_: bool) -> None:
-    """Train a tracker on clips of STORE and evaluate it on test clips: per clip the frames tracked and whether it
+def track(store: Path, tracker_name: str, selection: str | None, test: str | None, split: str, allow_overlap: bool,
+          settings: tuple[str, ...], seed: int | None, rule: str, workdir: Path | None, json_: bool) -> None:
+    """Train a tracker on clips of STORE and evaluate it on held-out test clips (by default the test split's clips
+    Stage I kept; never a training clip without --allow-overlap): per clip the frames tracked and whether it
     failed, and over the clips SR, MPJPE (rad) and MPKPE (mm). A tracker that does not learn is a feasibility probe,
     and its figures are labelled so."""
     from limmt.stages.score.scorer import scorer_roles
@@ -41,7 +47,8 @@ def track(store: Path, tracker_name: str, selection: str | None, test: str | Non
     registry = get_registry()
     # "Stage I kept" is the default scorer's keep column: this command has no --scorer.
     job = prepare_track(registry, store, tracker_name, parse_settings(settings), keep=scorer_roles(registry)["keep"],
-                        selection=selection, test=test, seed=seed, rule=rule, workdir=workdir)
+                        selection=selection, test=test, split=split, allow_overlap=allow_overlap, seed=seed,
+                        rule=rule, workdir=workdir)
     err.print(f"Tracking with {tracker_name}: training on {len(job.train)} clips ({job.train_by}), evaluating on "
               f"{len(job.test)} clips ({job.test_by}), in {job.workdir}", highlight=False)
     run = job.run()

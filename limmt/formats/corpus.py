@@ -3,8 +3,8 @@
 A store holds one kind of motion: ``robot`` clips (MuJoCo qpos of one robot), or ``human`` motion before
 retargeting (global joint poses on one named skeleton, as the human readers give it). Layout (format 1.1)::
 
-    zarr.json              attrs: format, format_version, kind, n_clips, n_frames, stats {duration_s, fps, sources},
-                           columns {path: ...}, selections {name: ...}, provenance [...], and
+    zarr.json              attrs: format, format_version, kind, store_id, n_clips, n_frames, stats {duration_s, fps,
+                           sources}, columns {path: ...}, selections {name: ...}, provenance [...], and
                              robot:  robot {name, joint_names}
                              human:  skeleton {name, joints (J,), parents (J,), offsets (J, 3) m}
     frames/qpos            robot: (F, 7 + ndof) float32: root x,y,z (m), root quaternion w,x,y,z, joint angles (rad)
@@ -17,6 +17,10 @@ retargeting (global joint poses on one named skeleton, as the human readers give
     clips/gender           human: (N,) male, female, neutral or ""
     clips/betas            human: (N, 16) float64 SMPL-family shape coefficients, zero-padded to 16 (all zero for
                            a subject without any); read back as all 16
+    clips/parent, clips/parent_start   a segment store (attrs segments_of, view_of): the parent clip's clip_id and the
+                           segment's first frame in it; frames/ is a link to the parent store's
+    clips/mirrored, clips/parent       a mirror store (attrs mirror_of): whether the clip is a mirrored copy, and the
+                           clip_id of its original (an original's own)
     <group>/.../<name>     derived per-clip columns, (N,) or (N, D), e.g. scores/physics/s_phy, embeddings/pae
     selections/<name>      sorted clip indices
 
@@ -56,6 +60,7 @@ from limmt.formats.layout import (
     HUMAN_JOINT_WIDTH,
     STRING,
     clip_columns,
+    create_column,
     create_store,
     skeleton_problems,
 )
@@ -158,8 +163,9 @@ class Corpus(CorpusWriting):
 
     @classmethod
     def create_view(cls, path: str | Path, base: Corpus, *, provenance: dict[str, Any] | None = None) -> Corpus:
-        """A new store at ``path`` that shares ``base``'s frames and clip rows (links, not copies) and starts with
-        copies of its derived columns but no selections: what each run of a sweep writes its own columns into.
+        """A new store at ``path`` that shares ``base``'s frames (a link, not a copy), has a copy of its clip table
+        and starts with copies of its derived columns but no selections: what each run of a sweep writes its own
+        columns into. The clip table is its own (a few bytes a clip) so that a run can hold out its own test split.
 
         A view takes no clips (its frames are ``base``'s); ``view_of`` in its attributes names ``base``.
         """
@@ -167,13 +173,15 @@ class Corpus(CorpusWriting):
         if path.exists():
             raise CorpusError(f"{path} already exists; remove it to make a new view of {base.path}")
         path.mkdir(parents=True)
-        for group in ("frames", "clips"):
-            (path / group).symlink_to((Path(base.path) / group).resolve(), target_is_directory=True)
+        (path / "frames").symlink_to((Path(base.path) / "frames").resolve(), target_is_directory=True)
+        root = zarr.open_group(path, mode="a", zarr_format=3)
+        for name, array in base._root["clips"].arrays():
+            rows = array[: base.n_clips]
+            create_column(root, f"clips/{name}", rows.shape, rows.dtype)[...] = rows
         attrs = {**base.attrs, "store_id": new_store_id(), "columns": {}, "selections": {},
                  "view_of": str(Path(base.path).resolve()),
                  "provenance": [*base.provenance, provenance_record("view", {"of": str(base.path),
                                                                              **(provenance or {})})]}
-        root = zarr.open_group(path, mode="a", zarr_format=3)
         root.attrs.put(attrs)
         view = cls(path, root)
         by_producer: dict[str, tuple[Producer, dict[str, np.ndarray]]] = {}

@@ -61,14 +61,23 @@ SEGMENT_COLUMNS: dict[str, Any] = {"parent": STRING, "parent_start": np.int64}
 clip_id and the segment's first frame in it."""
 
 
-def clip_columns(kind: str, *, segments: bool = False) -> dict[str, tuple[Any, tuple[int, ...]]]:
-    """The ``clips/`` columns of a store of ``kind`` (a segment store's when ``segments``): name -> (dtype, shape of
-    one row)."""
+MIRROR_COLUMNS: dict[str, Any] = {"mirrored": np.bool_, "parent": STRING}
+"""The further ``clips/`` columns of a mirror store (:mod:`limmt.formats.mirror`), each (N,): whether the clip is a
+mirrored copy, and the clip_id of the original motion (the clip it mirrors; an original's own id). A segment store of
+a mirror store keeps ``mirrored`` and has its segments' ``parent``."""
+
+
+def clip_columns(kind: str, *, segments: bool = False,
+                 mirrored: bool = False) -> dict[str, tuple[Any, tuple[int, ...]]]:
+    """The ``clips/`` columns of a store of ``kind`` (a segment store's when ``segments``, a mirror store's or a
+    store made from one when ``mirrored``): name -> (dtype, shape of one row)."""
     columns = {name: (dtype, ()) for name, dtype in CLIP_COLUMNS.items()}
     if kind == "human":
         columns.update(HUMAN_COLUMNS)
     if segments:
         columns.update({name: (dtype, ()) for name, dtype in SEGMENT_COLUMNS.items()})
+    if mirrored:
+        columns.update({name: (dtype, ()) for name, dtype in MIRROR_COLUMNS.items()})
     return columns
 
 
@@ -94,18 +103,19 @@ def create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: An
 
 
 def create_store(path: Path, kind: str, width: int, subject: dict[str, Any],
-                 provenance: dict[str, Any] | None) -> zarr.Group:
+                 provenance: dict[str, Any] | None, *, mirror_of: str | None = None) -> zarr.Group:
     """The root group of a new, empty store of ``kind`` at ``path`` (which must not exist), holding the writer lock
     while it is made: frames (0, ``width``) float32 chunked by :data:`FRAME_CHUNK` rows in shards of
     :data:`FRAMES_PER_SHARD`, empty ``clips/`` columns, and root attributes with zero counts. ``subject`` is the
-    store's ``robot`` or ``skeleton`` attribute."""
+    store's ``robot`` or ``skeleton`` attribute; ``mirror_of`` (the store it mirrors) makes a mirror store, with the
+    :data:`MIRROR_COLUMNS` and a ``mirror_of`` root attribute."""
     with WriterLock(path):
         root = zarr.open_group(path, mode="w-", zarr_format=3)
         root.create_array(
             FRAME_ARRAYS[kind], shape=(0, width), dtype=np.float32, chunks=(FRAME_CHUNK, width),
             shards=(FRAMES_PER_SHARD, width), compressors=CODEC,
         )
-        for name, (dtype, row) in clip_columns(kind).items():
+        for name, (dtype, row) in clip_columns(kind, mirrored=mirror_of is not None).items():
             create_column(root, f"clips/{name}", (0, *row), dtype)
         root.attrs.put({
             "format": FORMAT,
@@ -119,6 +129,7 @@ def create_store(path: Path, kind: str, width: int, subject: dict[str, Any],
             "columns": {},
             "selections": {},
             "provenance": [provenance_record("create", provenance)],
+            **({} if mirror_of is None else {"mirror_of": mirror_of}),
         })
     return root
 

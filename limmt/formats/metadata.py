@@ -214,6 +214,12 @@ class CorpusMetadata:
         """Whether the clips are segments of another store's (``clips/parent``, ``clips/parent_start``)."""
         return "segments_of" in self._attrs
 
+    @property
+    def is_mirrored(self) -> bool:
+        """Whether the store holds clips with their mirrored copies (``clips/mirrored``, ``clips/parent``; see
+        :mod:`limmt.formats.mirror`), or segments of such a store."""
+        return "mirror_of" in self._attrs
+
     def _require_kind(self, kind: str) -> None:
         if self.kind == kind:
             return

@@ -18,7 +18,7 @@ import zarr
 
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
-from limmt.formats.layout import FRAMES_PER_SHARD, HUMAN_JOINT_WIDTH, SEGMENT_COLUMNS, clip_columns
+from limmt.formats.layout import FRAMES_PER_SHARD, HUMAN_JOINT_WIDTH, MIRROR_COLUMNS, SEGMENT_COLUMNS, clip_columns
 from limmt.formats.metadata import CorpusMetadata
 from limmt.formats.shards import FrameReader
 from limmt.human.motion import HumanMotion, Skeleton
@@ -57,7 +57,7 @@ class CorpusReading(CorpusMetadata):
 
     def clip_column(self, name: str) -> np.ndarray:
         """One ``clips/`` column, (N,), read once and cached."""
-        columns = clip_columns(self.kind, segments=self.is_segments)
+        columns = clip_columns(self.kind, segments=self.is_segments, mirrored=self.is_mirrored)
         if name not in columns:
             raise LimmtError(f"unknown clip column {name!r}; choose one of: {', '.join(columns)}")
         if name not in self._columns:
@@ -92,11 +92,12 @@ class CorpusReading(CorpusMetadata):
     def scalar_columns(self, limit: int | None = None) -> dict[str, np.ndarray]:
         """Every per-clip scalar of the first ``limit`` clips (all when None), by column: the clip table's clip_id,
         name, source, fps and length (and a human store's height, m, NaN when unknown, and gender; a segment store's
-        parent and parent_start), then each
+        parent and parent_start; a mirror store's mirrored and parent), then each
         derived (N,) column, sorted by path (e.g. a scorer's score). Each is (n,), n = min(limit, N);
         (N, D) columns (embeddings) and columns covering fewer clips than the store are left out."""
         count = self.n_clips if limit is None else min(limit, self.n_clips)
-        listed = (*LISTED[self.kind], *(SEGMENT_COLUMNS if self.is_segments else ()))
+        listed = dict.fromkeys((*LISTED[self.kind], *(SEGMENT_COLUMNS if self.is_segments else ()),
+                                *(MIRROR_COLUMNS if self.is_mirrored else ())))
         fields = {name: self.clip_column(name)[:count] for name in listed}
         for column in self.columns():
             if len(column.shape) == 1 and column.shape[0] == self.n_clips:

@@ -4,9 +4,9 @@ The paper cuts LaFAN1 into 576-frame clips and PHUMA filters 4 s chunks; a long 
 bad segment among good ones. :func:`write_segments` makes a new store at ``path`` whose ``frames/`` is a link to the
 parent store's (no frame is copied) and whose clip rows point into it: each segment has its own ``clip_id`` (the hash
 of its fps and frames, as any clip's), a name ``<parent name>[<first>:<end>]``, the parent's source, split, file and
-subject columns, and ``clips/parent`` (the parent's clip_id) and ``clips/parent_start`` (its first frame in the
-parent). Scoring, selection and export then work per segment. Like a view (``view_of``), the store takes no clips of
-its own; derived columns and selections are its own.
+subject columns (and a mirror store's ``clips/mirrored``), and ``clips/parent`` (the parent's clip_id) and
+``clips/parent_start`` (its first frame in the parent). Scoring, selection and export then work per segment. Like a
+view (``view_of``), the store takes no clips of its own; derived columns and selections are its own.
 
 :func:`fixed_segments` gives the stretches of fixed length (with an overlap, the last one kept when long enough), and
 :func:`segment_corpus` writes them (``limmt corpus segment``).
@@ -82,7 +82,8 @@ def write_segments(parent: Corpus, path: str | Path, segments: list[Segment], *,
         if not 0 <= piece.clip < lengths.size or not 0 <= piece.start < piece.stop <= lengths[piece.clip]:
             raise LimmtError(f"{parent.path}: segment {piece} lies outside clip {piece.clip}")
     kind = parent.kind
-    columns = {name: parent.clip_column(name) for name in clip_columns(kind)}
+    # A mirror store's segments keep their clip's `mirrored` flag; their `parent` is the clip they are cut from.
+    columns = {name: parent.clip_column(name) for name in clip_columns(kind, mirrored=parent.is_mirrored)}
     index = np.array([p.clip for p in segments], dtype=np.int64)
     offset = np.array([p.start for p in segments], dtype=np.int64)
     length = np.array([p.stop - p.start for p in segments], dtype=np.int64)
@@ -108,7 +109,7 @@ def write_segments(parent: Corpus, path: str | Path, segments: list[Segment], *,
     (path / "frames").symlink_to((Path(parent.path) / "frames").resolve(), target_is_directory=True)
     with WriterLock(path):
         root = zarr.open_group(path, mode="a", zarr_format=3)
-        for name, (dtype, row) in clip_columns(kind, segments=True).items():
+        for name, (dtype, row) in clip_columns(kind, segments=True, mirrored=parent.is_mirrored).items():
             create_column(root, f"clips/{name}", (len(segments), *row), dtype)[...] = np.asarray(rows[name],
                                                                                                   dtype=dtype)
         stats = add_to_stats(empty_stats(), [{"fps": f, "length": n, "source": s} for f, n, s in zip(

@@ -18,8 +18,8 @@ def validate_corpus(corpus: Corpus) -> list[str]:
 
     Checks the robot and joint count (a robot store) or the skeleton and the frames' width of 7 per joint (a human
     store), the clip table (column lengths, contiguous starts (a segment store's: within the shared frames), positive
-    lengths and fps, unique ids; a human store's heights and betas), every frame (finite values, unit root or joint
-    quaternions) and the derived columns and selections.
+    lengths and fps, unique ids; a human store's heights and betas; a mirror store's parents), every frame (finite
+    values, unit root or joint quaternions) and the derived columns and selections.
     """
     n_clips, n_frames = corpus.n_clips, corpus.n_frames
     root = corpus._root  # noqa: SLF001 - validation inspects the raw arrays on purpose
@@ -27,7 +27,10 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     problems = _check_robot(corpus) if corpus.kind == "robot" else _check_skeleton(corpus)
     if frames.shape[0] < n_frames:
         problems.append(f"the store says {n_frames} frames but {frames_path} holds only {frames.shape[0]}")
-    for name, (_, row) in clip_columns(corpus.kind, segments=corpus.is_segments).items():
+    for name, (_, row) in clip_columns(corpus.kind, segments=corpus.is_segments, mirrored=corpus.is_mirrored).items():
+        if f"clips/{name}" not in root:
+            problems.append(f"clips/{name} is missing")
+            continue
         shape = root[f"clips/{name}"].shape
         if shape[0] < n_clips:
             problems.append(f"clips/{name} has {shape[0]} rows for {n_clips} clips")
@@ -62,6 +65,8 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     if (stats["fps"], stats["sources"]) != (recounted["fps"], recounted["sources"]) or not np.isclose(
             stats["duration_s"], recounted["duration_s"]):
         problems.append("the summary statistics in the root attributes do not match the clip table")
+    if corpus.is_mirrored and not corpus.is_segments:  # a segment's parent is a clip of the store it was cut from
+        problems += _check_mirror(corpus)
     problems += _check_frames(corpus, starts)
     problems += _check_derived(corpus)
     return problems
@@ -94,6 +99,32 @@ def _check_skeleton(corpus: Corpus) -> list[str]:
     if width != HUMAN_JOINT_WIDTH * joints:
         problems.append(f"frames/joints has {width} columns; skeleton {skeleton.get('name')!r} with {joints} joints "
                         f"needs {HUMAN_JOINT_WIDTH * joints} (x,y,z then w,x,y,z per joint)")
+    return problems
+
+
+def _check_mirror(corpus: Corpus) -> list[str]:
+    """A mirror store's originals are their own parents, and each mirrored copy's parent is an original of the store
+    with the same fps, length and split; at most five problems of each kind."""
+    ids, parents, mirrored = corpus.clip_column("clip_id"), corpus.clip_column("parent"), corpus.clip_column("mirrored")
+    names, splits = corpus.clip_column("name"), corpus.clip_column("split")
+    fps, lengths = corpus.clip_column("fps"), corpus.clip_column("length")
+    problems = [f"clip {i} ({names[i]}): an original whose parent is {parents[i]}, not its own clip_id"
+                for i in np.flatnonzero(~mirrored & (parents != ids))[:5]]
+    row_of = {clip_id: row for row, clip_id in enumerate(ids.tolist())}
+    copies = np.flatnonzero(mirrored)
+    original = np.array([row_of.get(parent, -1) for parent in parents[copies].tolist()], dtype=np.int64)
+    known = original >= 0
+    at = np.where(known, original, 0)  # row 0 stands in for an unknown parent; `known` masks it out below
+    of_copy = known & mirrored[at]
+    of_original = known & ~of_copy
+    checks = [("names no clip of the store as its parent", ~known),
+              ("is the mirrored copy of another mirrored copy", of_copy),
+              ("differs from its original in fps or length",
+               of_original & ((fps[copies] != fps[at]) | (lengths[copies] != lengths[at]))),
+              ("has another split than its original (a mirror must stay on its original's side of the split)",
+               of_original & (splits[copies] != splits[at]))]
+    for what, bad in checks:
+        problems += [f"clip {i} ({names[i]}): a mirrored copy that {what}" for i in copies[bad][:5]]
     return problems
 
 

@@ -68,6 +68,25 @@ class CorpusWriting(CorpusReading):
             self.refresh()
             self._commit(provenance=[*self.provenance, provenance_record(action, details)])
 
+    def write_clip_column(self, name: str, values: np.ndarray | Sequence[Any], details: dict[str, Any]) -> None:
+        """Replace the labels of one ``clips/`` column (``split``, ``source``: not ``clip_id``, ``start``, ``length``
+        or ``fps``, which the frames depend on) with (N,) ``values``, and record ``details`` in the provenance.
+
+        The column is rewritten in place (one chunk per 65,536 clips); an interrupted rewrite leaves labels of the
+        old and the new kind, never a store that cannot be read."""
+        self._require_writable()
+        if name not in ("split", "source", "file", "name"):
+            raise LimmtError(f"clip column {name!r} cannot be rewritten; the labels that can: file, name, source, "
+                             f"split")
+        values = np.asarray(values, dtype=STRING)
+        with self._lock:
+            self.refresh()
+            if values.shape != (self.n_clips,):
+                raise LimmtError(f"clips/{name}: expected {self.n_clips} values, one per clip, got {values.shape}")
+            self._root[f"clips/{name}"][: self.n_clips] = values
+            self._commit(provenance=[*self.provenance, provenance_record(details.get("action", f"relabel {name}"),
+                                                                         details)])
+
     def write_column(self, path: str, values: np.ndarray | Sequence[Any], producer: Producer) -> None:
         """Store a derived per-clip column (replacing one at the same path).
 
@@ -145,7 +164,8 @@ class CorpusWriter:
             corpus.refresh()
             self._kind = corpus.kind
             self._width = corpus.frames.shape[1]
-            self._columns = clip_columns(self._kind)
+            self._mirrored = corpus.is_mirrored
+            self._columns = clip_columns(self._kind, mirrored=self._mirrored)
             # Write whole shards (the store's own, whatever this version's default): a partial one costs a
             # read-modify-write of the shard file.
             self._shard = corpus.frames.shards[0]
@@ -165,16 +185,20 @@ class CorpusWriter:
         self._open = True
         return self
 
-    def append(self, motion: Clip | HumanMotion, *, split: str | None = None) -> bool:
+    def append(self, motion: Clip | HumanMotion, *, split: str | None = None, mirror_of: str | None = None) -> bool:
         """Append a robot clip to a robot store, or a human motion to a human store; returns ``False`` (and stores
         nothing) when the store already holds the same motion.
 
         Args:
             split: the split label to store; None: the clip's own ``split``, or ``train`` for a HumanMotion (which
                 carries none).
+            mirror_of: in a mirror store (:mod:`limmt.formats.mirror`), the clip_id of the clip this one is the
+                mirrored copy of, stored as its ``parent`` with ``mirrored`` true; None: an original, stored as its
+                own parent.
 
         Raises:
-            CorpusError: for a motion of the other kind than the store's.
+            CorpusError: for a motion of the other kind than the store's, or ``mirror_of`` for a store that is no
+                mirror store.
             LimmtError: for one that does not fit the store: another qpos width, another skeleton, arrays of the
                 wrong shape, non-finite values, non-unit quaternions, more than 16 betas.
         """
@@ -185,6 +209,9 @@ class CorpusWriter:
             maker = "Corpus.create_human" if kind == "human" else "Corpus.create"
             raise CorpusError(f"cannot append {kind} motion {motion.name!r} to {self.corpus.path}: the store holds "
                               f"{self._kind} motion; {kind} motion goes into a {kind} store ({maker})")
+        if mirror_of is not None and not self._mirrored:
+            raise CorpusError(f"cannot append {motion.name!r} to {self.corpus.path} as a mirrored copy: the store is "
+                              f"no mirror store (make one with `limmt corpus mirror`)")
         frames, row = self._human_row(motion) if isinstance(motion, HumanMotion) else self._robot_row(motion)
         clip_id = motion_id(row["fps"], frames)
         if clip_id in self._known_ids:
@@ -192,6 +219,8 @@ class CorpusWriter:
             return False
         self._known_ids.add(clip_id)
         row.update(clip_id=clip_id, start=self._end, length=frames.shape[0])
+        if self._mirrored:
+            row.update(mirrored=mirror_of is not None, parent=clip_id if mirror_of is None else mirror_of)
         if split is not None:
             row["split"] = split
         self._rows.append(row)

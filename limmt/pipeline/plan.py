@@ -13,8 +13,9 @@ from limmt.formats.corpus import Corpus
 from limmt.formats.producer import config_hash
 from limmt.pipeline.spec import Spec
 from limmt.plugins.registry import Registry
+from limmt.stages.select.sampler import inputs_needed
 
-STAGES = ("ingest", "retarget", "transform", "score", "embed", "select", "export", "track", "report")
+STAGES = ("ingest", "retarget", "transform", "split", "score", "embed", "select", "export", "track", "report")
 """The stages in the order they run (the paper's: filter before embedding, complexity last)."""
 
 CORPUS_STAGES = ("ingest", "retarget", "transform")
@@ -136,14 +137,20 @@ def plan_steps(spec: Spec, store: Path, run_dir: Path, registry: Registry, *,
     if not any(step.stage == "transform" for step in made):
         steps += transform_steps(spec, made_store(made), run_dir, made[-1].name)
     corpus = [*made, *steps][-1].name
+    if spec.split is not None:  # each run's own: a sweep's views have their own clip tables
+        steps.append(Step("split", "split", _dump(spec.split), (corpus,)))
+        corpus = "split"
     if spec.score is not None:
         steps.append(Step("score", "score", _dump(spec.score), (corpus,)))
     if spec.embed is not None:
         _requires(spec, "embed", "trains on the clips Stage I keeps", "score")
         steps.append(Step("embed", "embed", _dump(spec.embed), ("score",)))
     for name, block in (spec.select or {}).items():
-        _requires(spec, "select", "chooses among the clips Stage I keeps", "score")
-        uses = ("score", "embed") if spec.embed is not None else ("score",)
+        # Among all clips, a sampler that reads no score (random, all) needs no Stage I: the raw-data baselines.
+        if (getattr(block, "candidates", "kept") != "all"
+                or "score" in inputs_needed(registry.get("samplers", block.type).obj, block)):
+            _requires(spec, "select", "chooses among the clips Stage I keeps", "score")
+        uses = tuple(stage for stage in ("score", "embed") if getattr(spec, stage) is not None) or (corpus,)
         steps.append(Step(f"select.{name}", "select", _dump(block), uses))
     for index, entry in enumerate(spec.export or []):
         _requires(spec, "export", "writes the clips Stage I kept (or a selection of them)", "score")
@@ -154,13 +161,12 @@ def plan_steps(spec: Spec, store: Path, run_dir: Path, registry: Registry, *,
         block = spec.track
         settings = {k: v for k, v in _dump(block).items() if k != "selections"}
         for name in block.selections or list(spec.select):
-            test = block.test or name
-            uses = tuple(dict.fromkeys((f"select.{name}", f"select.{test}")))
-            config = {**settings, "selection": name, "test": test}
+            uses = tuple(dict.fromkeys((f"select.{name}", f"select.{block.test or name}")))
+            config = {**settings, "selection": name, "test": block.test}
             steps.append(Step(f"track.{name}", "track", config, uses))
     if spec.report is not None:
         _requires(spec, "report", "shows Stage I's results", "score")
-        before = (corpus, *(s.name for s in steps if s.stage not in CORPUS_STAGES))
+        before = (corpus, *(s.name for s in steps if s.stage not in (*CORPUS_STAGES, "split")))
         steps.append(Step("report", "report", _dump(spec.report), before))
     _key_all(steps, {step.name: step.key for step in made})
     return steps

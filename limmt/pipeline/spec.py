@@ -134,7 +134,18 @@ class SegmentTransform(_Strict):
         return self
 
 
-TRANSFORMS: dict[str, type[BaseModel]] = {"segment": SegmentTransform}
+class MirrorTransform(_Strict):
+    """Add every clip's mirror image (as ``limmt corpus mirror`` does): the robot reflected in the world x–z plane,
+    left and right swapped; the paper trains on AMASS and its mirrored copy. The store holds the clips, then their
+    mirrored copies (``clips/mirrored``, ``clips/parent``), each with its original's split."""
+
+    store_name: ClassVar[str] = "mirrored.zarr"
+    """The store it makes, in the run directory."""
+
+    type: Literal["mirror"]
+
+
+TRANSFORMS: dict[str, type[BaseModel]] = {"segment": SegmentTransform, "mirror": MirrorTransform}
 """The transforms a spec's ``transform`` list can hold, by ``type``."""
 
 
@@ -155,13 +166,24 @@ class RetargetSection(RetargetConfig):
     human_store: Path | None = Field(default=None, description="default: human.zarr beside the corpus store")
 
 
+class EmbedSection(_Strict):
+    """The ``embed`` stage's own key, beside its embedder's settings: the split the embedder trains on."""
+
+    split: str | None = Field(default="train", description="train on the kept clips of this split (null: of every "
+                                                           "split); every clip is embedded")
+
+
 class TrackSection(_Strict):
     """The ``track`` stage's own keys, beside its tracker's settings: which selections to train on, what to test on,
     the seeds and the termination rule of the success rate."""
 
     selections: list[str] | None = Field(
         default=None, description="selections to train a tracker on, one each; default: every selection of the spec")
-    test: str | None = Field(default=None, description="the selection to evaluate on; default: each training set")
+    test: str | None = Field(default=None, description="the selection to evaluate on; default: the clips of "
+                                                       "`split` that Stage I kept")
+    split: str = Field(default="test", description="without `test`, evaluate on the kept clips of this split")
+    allow_overlap: bool = Field(default=False, description="allow test clips that are training clips too (and, "
+                                                           "with no test split, evaluate on the training clips)")
     seeds: list[int] = Field(default=[0], min_length=1, description="one training and evaluation per seed")
     rule: Literal["phc", "beyondmimic", "twist2"] = Field(
         default="phc", description="termination rule of the success rate (limmt.stages.track.metrics)")
@@ -170,6 +192,20 @@ class TrackSection(_Strict):
     @classmethod
     def _known(cls, value: list[str] | str | None, info: ValidationInfo) -> list[str] | str | None:
         return _known_selections(value, info)
+
+
+class SplitSection(_Strict):
+    """Hold out a share of the corpus's clips as the test split (``limmt corpus split``), whole groups at a time, before
+    Stage I: the embedder then trains on ``train`` clips, samplers choose among them, and ``track`` evaluates on the
+    ``test`` clips Stage I keeps. A store whose import wrote a split (AMASS's official one) needs ``force`` to be
+    split again; without this block that split is used as it is."""
+
+    test: float = Field(gt=0, lt=1, description="share of the clips to hold out, e.g. 0.2")
+    by: Literal["file", "source", "clip"] = Field(
+        default="file", description="what stays together: every clip of one source file (the segments of one take, a "
+                                    "clip and its mirror), of one source, or one clip with its segments and mirror")
+    seed: int = Field(default=0, description="the same seed holds out the same groups")
+    force: bool = Field(default=False, description="replace a split the store's import wrote (AMASS's official one)")
 
 
 class ReportSection(_Strict):
@@ -191,6 +227,9 @@ class Spec(_Strict):
     transform: list[BaseModel] | None = Field(
         default=None, description="what is done to the corpus's clips before Stage I, in order, e.g. "
                                   "[{type: segment, frames: 576}]; the later stages work on what it makes")
+    split: SplitSection | None = Field(
+        default=None, description="hold out a test split before Stage I, e.g. {test: 0.2}; default: the split the "
+                                  "store holds (all train, or AMASS's official one)")
     score: BaseModel | None = Field(default=None, description="Stage I: a scorer, e.g. {type: physics}")
     embed: BaseModel | None = Field(default=None, description="Stage II: an embedder, e.g. {type: pae}")
     select: dict[str, BaseModel] | None = Field(
@@ -284,13 +323,14 @@ def _tagged(what: str, plural: str, models: dict[str, type[BaseModel]], label: s
 
 
 def _config_model(component: Component) -> type[BaseModel]:
-    """The component's ``Config`` with a ``type: Literal[name]`` field added (and for a tracker, the ``track``
-    stage's own keys, ``TrackSection``)."""
+    """The component's ``Config`` with a ``type: Literal[name]`` field added (and for a tracker or an embedder, its
+    stage's own keys, ``TrackSection`` or ``EmbedSection``)."""
     base = getattr(component.obj, "Config", None) or _Strict
     if not (isinstance(base, type) and issubclass(base, BaseModel)):
         raise PluginError(f"{KIND_SINGULAR[component.kind]} {component.name!r} of plugin {component.plugin!r}: "
                           f"`Config` must be a pydantic BaseModel, got {base!r}")
-    bases = (TrackSection, base) if component.kind == "trackers" else base
+    sections = {"trackers": TrackSection, "embedders": EmbedSection}
+    bases = (sections[component.kind], base) if component.kind in sections else base
     return create_model(f"{KIND_SINGULAR[component.kind]}.{component.name}", __base__=bases,
                         type=(Literal[component.name], ...))
 

@@ -3,6 +3,7 @@ outputs the lock records; and how a step's outputs are checked and copied betwee
 
 from __future__ import annotations
 
+import hashlib
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +28,8 @@ def outputs_intact(step: Step, record: dict[str, Any], store: Path, run_dir: Pat
         if step.stage in CORPUS_STAGES:
             made = Path(step.config["store"])
             return made.exists() and corpus_digest(Corpus.open(made)) == outputs.get("digest")
+        if step.stage == "split":
+            return outputs.get("digest") == split_digest(Corpus.open(store))
         if step.stage in ("score", "embed"):
             present = {info.path: info.producer.get("config_hash") for info in Corpus.open(store).columns()}
             return bool(outputs.get("columns")) and all(present.get(path) == stamp
@@ -88,6 +91,14 @@ class Context:
             self.progress(done, total, text)
 
 
+def _roles(run: Run, ctx: Context) -> dict[str, str]:
+    """The column roles of the spec's scorer (the default scorer's for a spec without Stage I, whose selections
+    read none of them)."""
+    from limmt.stages.score.scorer import scorer_roles
+
+    return scorer_roles(ctx.registry, run.spec.score.type if run.spec.score is not None else None)
+
+
 def _ingest(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     source = run.spec.corpus.source
     store = Path(step.config["store"])
@@ -119,8 +130,11 @@ def _ingest(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
             "failed_files": problems}
 
 
-_MAKERS = {"synthetic": "the synthetic source", "retarget_of": "a retarget", "segments": "a segment transform"}
+_MAKERS = {"synthetic": "the synthetic source", "retarget_of": "a retarget", "segments": "a segment transform",
+           "mirrored": "a mirror transform"}
 """The key of the provenance record each step that makes a store leaves, and what it is."""
+_TRANSFORM_RECORDS = {"segment": "segments", "mirror": "mirrored"}
+"""Per transform type, the key of ``_MAKERS`` its store's provenance record has."""
 
 
 def _remove_generated_store(store: Path, maker: str) -> None:
@@ -160,18 +174,42 @@ def _retarget(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any
 
 
 def _transform(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
+    from limmt.formats.mirror import mirror_corpus
     from limmt.formats.segments import segment_corpus
 
     block = run.spec.transform[int(step.name.removeprefix("transform."))]
     store = Path(step.config["store"])
     if store.exists():
-        _remove_generated_store(store, "segments")
+        _remove_generated_store(store, _TRANSFORM_RECORDS[block.type])
     source = Corpus.open(Path(step.config["source"]))
-    corpus = segment_corpus(source, store, block.frames, overlap=block.overlap, min_frames=block.min_frames,
-                            provenance={"command": "limmt apply", "spec_step": step.name},
-                            on_clip=lambda done: ctx.tell(done, source.n_clips, "cutting segments"))
+    provenance = {"command": "limmt apply", "spec_step": step.name}
+    if block.type == "segment":
+        corpus = segment_corpus(source, store, block.frames, overlap=block.overlap, min_frames=block.min_frames,
+                                provenance=provenance,
+                                on_clip=lambda done: ctx.tell(done, source.n_clips, "cutting segments"))
+    else:
+        corpus = mirror_corpus(source, store, provenance=provenance,
+                               on_clip=lambda done: ctx.tell(done, 2 * source.n_clips, "mirroring clips"))
     return {"digest": corpus_digest(corpus), "clips": corpus.n_clips, "of_clips": source.n_clips,
             "frames": int(corpus.clip_column("length").sum())}
+
+
+def split_digest(corpus: Corpus) -> str:
+    """A digest of which clips are in which split."""
+    ids, split = corpus.clip_column("clip_id").tolist(), corpus.clip_column("split").tolist()
+    return hashlib.sha256("\n".join(f"{a} {b}" for a, b in zip(ids, split, strict=True)).encode()).hexdigest()[:16]
+
+
+def _split(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
+    from limmt.formats.splits import split_corpus
+
+    block = run.spec.split
+    corpus = Corpus.open(run.store, writable=True)
+    # A split an earlier run of this step wrote is replaced freely; one the import wrote only with `force`.
+    ours = any(record.get("action") == "split" for record in corpus.provenance)
+    done = split_corpus(corpus, block.test, by=block.by, seed=block.seed, force=block.force or ours)
+    return {"digest": split_digest(Corpus.open(run.store)), "clips": done.counts, "test_groups": done.test_groups,
+            "groups": done.groups}
 
 
 def _score(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
@@ -188,13 +226,15 @@ def _score(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
 
 
 def _embed(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
+    from limmt.pipeline.spec import EmbedSection
     from limmt.stages.embed.embedder import make_embedder
     from limmt.stages.embed.run import embed_corpus
-    from limmt.stages.score.scorer import scorer_roles
 
     corpus = Corpus.open(run.store, writable=True)
-    embedder = make_embedder(ctx.registry, run.spec.embed, corpus.robot)
-    result = embed_corpus(corpus, embedder, scorer_roles(ctx.registry, run.spec.score.type), retrain=forced,
+    block = run.spec.embed
+    embedder = make_embedder(ctx.registry, block.model_dump(exclude=set(EmbedSection.model_fields)), corpus.robot)
+    result = embed_corpus(corpus, embedder, _roles(run, ctx), retrain=forced,
+                          split=block.split,
                           on_fit_progress=lambda stage, done, total, loss: ctx.tell(done, total, f"training: {stage}"),
                           on_embed_progress=lambda done, total: ctx.tell(done, total, "embedding clips"))
     corpus.refresh()
@@ -203,13 +243,12 @@ def _embed(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
 
 
 def _select(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
-    from limmt.stages.score.scorer import scorer_roles
     from limmt.stages.select.sampler import make_sampler, select_clips
 
     name = step.name.removeprefix("select.")
     corpus = Corpus.open(run.store, writable=True)
     result = select_clips(corpus, make_sampler(ctx.registry, run.spec.select[name]), name,
-                          scorer_roles(ctx.registry, run.spec.score.type))
+                          _roles(run, ctx))
     corpus.refresh()
     stamp = next(info.producer["config_hash"] for info in corpus.selections() if info.name == name)
     return {"selection": name, "producer": stamp, "size": int(result.clips.size),
@@ -218,12 +257,11 @@ def _select(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
 
 def _export(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     from limmt.stages.export import export_clips
-    from limmt.stages.score.scorer import scorer_roles
 
     entry = run.spec.export[int(step.name.removeprefix("export."))]
     options = entry.model_dump(exclude={"type", "out", "selection"})
     out = run.run_dir / entry.folder
-    keep = scorer_roles(ctx.registry, run.spec.score.type)["keep"]
+    keep = _roles(run, ctx)["keep"]
     result = export_clips(Corpus.open(run.store), entry.type, out, selection=entry.selection, keep=keep,
                           options=options, registry=ctx.registry,
                           on_progress=lambda done, total: ctx.tell(done, total, "exporting"))
@@ -233,18 +271,21 @@ def _export(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
 def _track(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     from limmt.jsonable import jsonable
     from limmt.pipeline.spec import TrackSection
-    from limmt.stages.track.run import track
+    from limmt.stages.track.run import evaluation_clips, track
 
     block = run.spec.track
     corpus = Corpus.open(run.store)
     name, test = step.config["selection"], step.config["test"]
-    train = corpus.read_clips(corpus.read_selection(name))
-    tested = train if test == name else corpus.read_clips(corpus.read_selection(test))
+    chosen = corpus.read_selection(name)
+    keep = _roles(run, ctx)["keep"]
+    _, tested, test_by = evaluation_clips(corpus, chosen, keep, test=test, split=block.split,
+                                          allow_overlap=block.allow_overlap)
     settings = block.model_dump(mode="json", exclude=set(TrackSection.model_fields))
     folder = run.run_dir / "track" / name
     ctx.tell(0, None, f"tracking {name}")
-    done = track(ctx.registry, settings, train, tested, folder, corpus.robot, seeds=block.seeds, rule=block.rule,
-                 labels={"selection": name, "test": test})
+    done = track(ctx.registry, settings, corpus.read_clips(chosen), tested, folder, corpus.robot, seeds=block.seeds,
+                 rule=block.rule, labels={"selection": name, "test": test or f"{block.split} split",
+                                          "test_chosen_by": test_by})
     return jsonable({"file": str(done.results.relative_to(run.run_dir)), "learns": done.learns,
                      **{figure: stat.mean for figure, stat in done.summary.items()}})
 
@@ -264,5 +305,5 @@ def _report(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     return {"file": str(run.spec.report.out)}
 
 
-RUNNERS = {"ingest": _ingest, "retarget": _retarget, "transform": _transform, "score": _score, "embed": _embed,
-           "select": _select, "export": _export, "track": _track, "report": _report}
+RUNNERS = {"ingest": _ingest, "retarget": _retarget, "transform": _transform, "split": _split, "score": _score,
+           "embed": _embed, "select": _select, "export": _export, "track": _track, "report": _report}

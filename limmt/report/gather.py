@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
 from limmt.errors import LimmtError
 from limmt.formats.corpus import ColumnInfo, Corpus, SelectionInfo
@@ -23,7 +24,14 @@ from limmt.report.numbers import ars_numbers
 from limmt.stages.score.scorer import Scorer
 from limmt.stages.select.ars import AdaptiveRatio, explained_variance
 from limmt.stages.select.complexity import corpus_complexity
-from limmt.stages.select.sampler import Candidates, SamplerConfig, candidates_ars, candidates_of, embeddings_in
+from limmt.stages.select.sampler import (
+    Candidates,
+    SamplerConfig,
+    candidate_pool,
+    candidates_ars,
+    candidates_of,
+    embeddings_in,
+)
 
 LABELS = ("behaviour", "artifact")
 """The ``labels/<name>`` columns whose composition the report shows, when the store has them."""
@@ -33,7 +41,8 @@ each term then costs ``weight · value`` points of it (S_phy = 100 − Σ w_i·L
 ``(FULL_SCORE − threshold) / weight``."""
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 """The colours of the selections, in the order the store lists them."""
-_VIEW_KEYS = ("embedding", "physics_filter", "standardize", "complexity_lambda", "ars_c", "ars_variance")
+_VIEW_KEYS = ("embedding", "candidates", "split", "exclude", "standardize", "complexity_lambda", "ars_c",
+              "ars_variance")
 """The settings of a selection's sampler that decide its candidates as it saw them, and ARS over them."""
 
 
@@ -131,15 +140,23 @@ class View:
     config: SamplerConfig
     """Its sampler's settings, with the embedding named."""
     pool: str
-    """Which clips are candidates: ``kept``, ``valid`` or ``all``."""
+    """Which clips the candidates are drawn from: ``kept``, ``valid`` or ``all``; of those, the config's split
+    and the clips its exclusion list does not name."""
     candidates: Candidates
     ars: AdaptiveRatio
     explained: np.ndarray
     """Cumulative explained variance of the first 1, 2, ... principal components."""
 
     @property
+    def among(self) -> str:
+        """The candidates in words, e.g. ``kept train clips`` or ``all clips not in phc.pkl``."""
+        split = f" {self.config.split}" if self.config.split is not None else ""
+        exclude = self.config.exclude
+        return f"{self.pool}{split} clips" + (f" not in {exclude.names_file.name}" if exclude is not None else "")
+
+    @property
     def label(self) -> str:
-        return f"embeddings/{self.config.embedding} over the {self.pool} clips"
+        return f"embeddings/{self.config.embedding} over the {self.among}"
 
 
 @dataclass(frozen=True)
@@ -229,9 +246,11 @@ class Gathered:
             inside = np.isin(clips, view.candidates.clips)
             stale = [path for path, digest in config.get("inputs", {}).items()
                      if path not in self.columns or self.columns[path].producer.get("config_hash") != digest]
+            if view_config.exclude is not None and view_config.exclude.digest != config["exclude"]["digest"]:
+                stale.append(str(view_config.exclude.names_file))  # the list was edited since
             entry = {"name": info.name, "sampler": info.producer["name"], "size": int(clips.size),
                      "candidates": int(view.candidates.clips.size), "embedding": view_config.embedding,
-                     "physics_filter": view_config.physics_filter, "ratio": config.get("ratio"),
+                     "pool": view.pool, "split": view_config.split, "ratio": config.get("ratio"),
                      "count": config.get("count"), "ars": ars_numbers(view.ars) if config.get("ratio") == "auto"
                      else None, "stale_inputs": stale, "outside_candidates": int((~inside).sum())}
             chosen.append(Chosen(info.name, COLOURS[number % len(COLOURS)], view, clips,
@@ -253,13 +272,20 @@ class Gathered:
     def _view_config(self, config: dict[str, Any]) -> SamplerConfig:
         """The settings of a selection's sampler that decide its candidates, with its embedding named: the one it
         read, or for a sampler that read none, the store's first."""
-        settings = {key: config[key] for key in _VIEW_KEYS if config.get(key) is not None}
-        if "embedding" not in settings:
+        # Present keys only: a null split means any split, while a missing one (an older selection) means the default.
+        settings = {key: config[key] for key in _VIEW_KEYS if key in config}
+        if settings.get("exclude") is not None:  # the list as it is now: its digest is compared by the caller
+            settings["exclude"] = {"names_file": settings["exclude"]["names_file"]}
+        if settings.get("embedding") is None:
             held = embeddings_in(self.corpus)
             if not held:
                 raise Skip(f"No embeddings: run `limmt embed {self.corpus.path}`.")
             settings["embedding"] = held[0]
-        return SamplerConfig(**settings)
+        try:
+            return SamplerConfig(**settings)
+        except ValidationError as error:  # e.g. its exclusion list is gone
+            reasons = "; ".join(problem["msg"] for problem in error.errors())
+            raise Skip(f"Cannot rebuild the candidates of a selection: {reasons}.") from None
 
     def view(self, config: SamplerConfig) -> View:
         """The candidates ``config`` asks for, read through the scorer's roles, with their complexity and (where
@@ -271,9 +297,8 @@ class Gathered:
             raise Skip(str(error)) from None
         candidates = dataclasses.replace(candidates,
                                          complexity=self.complexity(config.complexity_lambda)[candidates.clips])
-        pool = "kept" if config.physics_filter else "valid" if "valid" in self.roles else "all"
         # The sampler standardised the candidates already when its config says so; nothing here does it again.
-        return View(config, pool, candidates, candidates_ars(candidates, config),
+        return View(config, candidate_pool(self.roles, config), candidates, candidates_ars(candidates, config),
                     explained_variance(candidates.embeddings, standardize=False))
 
     @cached_property

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from limmt.formats.splits import split_counts
 from limmt.report import markup
 from limmt.report.figures import figure_html, score_figure, score_span, terms_figure, worst_window_figure
 from limmt.report.gather import Gathered, Skip
@@ -23,8 +24,8 @@ WINDOWS_SHOWN = 30
 
 
 def overview(data: Gathered, summary: dict[str, Any]) -> str:
-    """The corpus at a glance: store, clips, frames, hours, frame rates, clips and hours per source (and, in the
-    summary, the clips per label value)."""
+    """The corpus at a glance: store, clips, frames, hours, frame rates, clips per split (train, test), clips and
+    hours per source (and, in the summary, the clips per label value)."""
     corpus = data.corpus
     info = corpus.summary()
     robot = corpus.robot_name  # a human store raises here, naming `limmt retarget`
@@ -32,14 +33,17 @@ def overview(data: Gathered, summary: dict[str, Any]) -> str:
     seconds = corpus.clip_column("length") / corpus.clip_column("fps")
     sources = {name: {"clips": int((source == name).sum()), "hours": float(seconds[source == name].sum() / 3600)}
                for name in sorted(set(source.tolist()))}
+    splits = split_counts(corpus)
     summary["overview"] = {"clips": info["clips"], "frames": info["frames"], "hours": info["duration_s"] / 3600,
-                           "fps": info["fps"], "sources": sources, "robot": robot,
+                           "fps": info["fps"], "sources": sources, "robot": robot, "splits": splits,
                            "labels": {grouping: dict(Counter(values.tolist()).most_common())
                                       for grouping, values in data.groupings.items() if grouping != "source"}}
     rates = ", ".join(f"{rate} fps: {count:,}" for rate, count in sorted(info["fps"].items(), key=by_number))
     facts = markup.table(None, [["store", str(corpus.path)], ["robot", robot], ["clips", info["clips"]],
                                 ["frames", info["frames"]], ["hours", info["duration_s"] / 3600],
-                                ["frame rates", rates or "-"]], "ll")
+                                ["frame rates", rates or "-"],
+                                ["splits", ", ".join(f"{name}: {count:,}" for name, count in splits.items()) or "-"]],
+                         "ll")
     by_source = markup.table(["source", "clips", "hours"],
                              [[name, row["clips"], row["hours"]] for name, row in sources.items()], "lrr")
     return facts + by_source

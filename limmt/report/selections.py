@@ -66,7 +66,7 @@ def selection_table(data: Gathered, summary: dict[str, Any]) -> str:
             if entry["outside_candidates"]:
                 notes.append(f"{entry['outside_candidates']} chosen clips are no longer candidates")
             rows.append([markup.swatch(item.colour) + markup.escape(item.name), entry["sampler"],
-                         entry["embedding"], item.view.pool, _sized(entry), entry["candidates"], entry["size"],
+                         entry["embedding"], item.view.among, _sized(entry), entry["candidates"], entry["size"],
                          f"{entry['size'] / max(entry['candidates'], 1):.1%}",
                          "; ".join(notes) + (" (re-run `limmt select`)" if notes else "")])
         body += markup.table(["selection", "sampler", "embedding", "among", "size from", "candidates", "chosen",
@@ -146,11 +146,11 @@ def ars(data: Gathered, summary: dict[str, Any]) -> str:
     with the variance line (95 %) and d_eff, the components it takes, from which ARS sizes a selection as
     r* = c·(d_eff/D)²."""
     views: list[View] = data.views
-    numbers = [{"embedding": view.config.embedding, "physics_filter": view.config.physics_filter,
+    numbers = [{"embedding": view.config.embedding, "pool": view.pool, "split": view.config.split,
                 "standardize": view.config.standardize, "variance": view.config.ars_variance,
                 **ars_numbers(view.ars), "explained": view.explained.tolist()} for view in views]
     summary["embeddings"] = numbers
-    rows = [[f"embeddings/{n['embedding']}", view.pool, n["n"], n["dimension"], n["d_eff"], n["edr"], n["ratio"],
+    rows = [[f"embeddings/{n['embedding']}", view.among, n["n"], n["dimension"], n["d_eff"], n["edr"], n["ratio"],
              n["count"]] for n, view in zip(numbers, views, strict=True)]
     return (figure_html(ars_figure(views), "ARS explained variance curve")
             + markup.caption("Dotted: d_eff, the fewest components that explain the dashed share of the variance.")
@@ -162,7 +162,7 @@ def composition(data: Gathered, summary: dict[str, Any]) -> str:
     value among all clips, among the candidates and in each selection, as bars and as a table."""
     chosen = _chosen_or_note(data, summary)
     # Labelled with a space, which no selection name has, so a selection called "kept" stays apart.
-    pools = {f"{item.view.pool} clips": item.view.candidates.clips for item in chosen}
+    pools = {item.view.among: item.view.candidates.clips for item in chosen}
     body = ""
     shown: list[Shown] = []
     for grouping, values in data.groupings.items():

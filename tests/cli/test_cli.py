@@ -505,3 +505,19 @@ def test_corpus_trim_keeps_the_good_stretches(tmp_path):
     assert result.exit_code == 0
     summary = json.loads(result.output)
     assert summary["stretches"] == 2 and summary["frames"] < 900 and summary["of_frames"] == 900
+
+
+def test_select_among_all_clips_of_an_unscored_store_with_an_exclusion_list(tmp_path):
+    store = synthetic_store(tmp_path, clips=12)
+    names = Corpus.open(store).clip_column("name").tolist()
+    listed = tmp_path / "out.txt"
+    listed.write_text(f"# not these\n{names[0]}\n{names[1]}\nnowhere_poses\n")
+    result = run("select", store, "--sampler", "all", "--candidates", "all", "--set",
+                 f"exclude={{names_file: {listed}}}", "--name", "full")
+    assert result.exit_code == 0, result.output
+    assert "selections/full: 10 of 10 candidates (all train clips) by all" in result.stderr
+    assert f"excluded 2 clips named in {listed} (3 names; 1 name no clip, e.g. nowhere)" in result.stderr
+    assert "score (" not in result.stdout  # no Stage I, no score figures
+    assert Corpus.open(store).read_selection("full").tolist() == list(range(2, 12))
+    assert "run `limmt score" in run("select", store, "--sampler", "random", "--candidates", "valid").stderr
+    assert run("select", store, "--candidates", "raw").exit_code == 2

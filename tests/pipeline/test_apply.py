@@ -256,11 +256,12 @@ TRACKED = """\
     corpus:
       source: {type: synthetic, clips: 30, seed: 2}
     executor: {type: local, workers: 1}
+    split: {test: 0.3, by: clip}
     score: {type: physics}
     embed: {type: stats}
     select:
       gqs: {type: wfps, embedding: stats, count: 3}
-      test: {type: random, embedding: stats, count: 2}
+      test: {type: random, embedding: stats, count: 2, split: test}
     track: {type: pd-replay, root_assist: true, selections: [gqs], test: test}
     """
 
@@ -367,3 +368,16 @@ def test_an_unswept_transform_is_made_once_for_the_sweep(workdir: Path) -> None:
     assert got["transform.0"] == "ran" and got["count=3:score"] == "shared"
     view = Corpus.open("runs/spec/count=2/corpus.zarr")
     assert view.is_segments and view.n_clips == Corpus.open("runs/spec/segments.zarr").n_clips
+
+
+def test_a_random_selection_of_all_clips_runs_without_stage_one(workdir: Path) -> None:
+    """The paper's "Random 3 %" of the raw set: no score stage, so no Stage I column is read or written."""
+    spec = write_spec(workdir, "corpus:\n  source: {type: synthetic, clips: 20}\n"
+                               "select:\n  raw: {type: random, ratio: 0.1, candidates: all}\n")
+    [run] = apply(spec)
+    assert actions([run]) == {"ingest": "ran", "select.raw": "ran"}
+    corpus = Corpus.open(run.store)
+    assert corpus.read_selection("raw").size == 2 and not [info for info in corpus.columns()
+                                                            if info.path.startswith("scores/")]
+    assert read_lock(run.run_dir)["stages"]["select.raw"]["outputs"]["candidates"] == 20
+    assert set(actions(apply(spec)).values()) == {"cached"}

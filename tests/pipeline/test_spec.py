@@ -143,7 +143,7 @@ def test_unknown_key_suggests_the_closest(registry: Registry, tmp_path: Path) ->
     assert top[0][:2] == (2, 1)
     assert top[0][2].startswith(
         "unknown key 'scroe' (did you mean 'score'?); valid keys: run_dir, corpus, executor, retarget, transform, "
-        "score")
+        "split, score")
 
 
 def test_unknown_type_lists_the_choices(registry: Registry, tmp_path: Path) -> None:
@@ -322,7 +322,7 @@ def test_transform_steps_are_checked(registry: Registry, tmp_path: Path) -> None
     found = problems("corpus: {store: s}\ntransform:\n  - {type: slice, frames: 5}\n  - {type: segment}\n"
                      "  - {type: segment, frames: 10, overlap: 10}\n", registry, tmp_path)
     assert [(line, text) for line, _, text in found] == [
-        (3, "unknown transform type 'slice'; choose one of: segment"),
+        (3, "unknown transform type 'slice'; choose one of: mirror, segment"),
         (4, "missing required key 'frames'"),
         (5, "overlap (10) must be below frames (10)"),
     ]
@@ -330,3 +330,41 @@ def test_transform_steps_are_checked(registry: Registry, tmp_path: Path) -> None
                      registry, tmp_path)
     assert [text for *_, text in twice] == ["transform: a segment store's clips cannot be cut again; keep one "
                                             "'segment' step"]
+
+
+def test_a_selection_among_all_clips_that_reads_no_score_needs_no_score_stage(registry: Registry,
+                                                                              tmp_path: Path) -> None:
+    from limmt.pipeline.plan import plan_runs
+
+    text = ("corpus:\n  source: {type: synthetic, clips: 5}\n"
+            "select:\n  raw: {type: random, ratio: 0.1, candidates: all}\n")
+    spec = parse_spec(text, registry=registry)
+    _, [run] = plan_runs(spec, tmp_path / "spec.yaml", tmp_path / "run", registry)
+    assert [(step.name, step.inputs) for step in run.steps] == [("ingest", ()), ("select.raw", ("ingest",))]
+    assert run.steps[-1].config["candidates"] == "all"
+    for block in ("{type: random, ratio: 0.1}", "{type: random, candidates: valid}",
+                  "{type: physics-top, candidates: all}"):  # kept or valid clips, or a score, need Stage I
+        needy = parse_spec(text.replace("{type: random, ratio: 0.1, candidates: all}", block), registry=registry)
+        with pytest.raises(LimmtError, match="chooses among the clips Stage I keeps, so it needs a 'score' stage"):
+            plan_runs(needy, tmp_path / "spec.yaml", tmp_path / "run", registry)
+
+
+def test_an_exclusion_list_is_read_with_the_spec_and_keys_the_selection(registry: Registry, tmp_path: Path) -> None:
+    from limmt.pipeline.plan import plan_runs
+
+    names = tmp_path / "phc.txt"
+    names.write_text("0-CMU_01_01_01_poses\n")
+    text = (f"corpus:\n  source: {{type: synthetic, clips: 5}}\nselect:\n"
+            f"  phc: {{type: all, candidates: all, exclude: {{names_file: {names}}}}}\n")
+
+    def key() -> str:
+        _, [run] = plan_runs(parse_spec(text, registry=registry), tmp_path / "spec.yaml", tmp_path / "run", registry)
+        return run.keys["select.phc"]
+
+    first = key()
+    assert key() == first
+    names.write_text("0-CMU_01_01_02_poses\n")  # an edited list re-runs the selection
+    assert key() != first
+    names.unlink()
+    [(line, column, message)] = problems(text, registry, tmp_path)
+    assert (line, message) == (4, f"select.phc.exclude: exclusion file not found: {names}")

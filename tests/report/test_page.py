@@ -24,6 +24,7 @@ from limmt.jsonable import jsonable
 from limmt.pipeline.executor import make_executor
 from limmt.pipeline.lock import LOCK_NAME
 from limmt.plugins import get_registry
+from limmt.report.gather import Gathered, Skip
 from limmt.report.page import build_report
 from limmt.stages.embed.embedder import make_embedder
 from limmt.stages.embed.run import embed_corpus
@@ -264,6 +265,34 @@ def test_the_command_says_what_it_cannot_read(tmp_path):
     (tmp_path / LOCK_NAME).write_text("{not json")
     result = run("report", tmp_path)
     assert result.exit_code == 2 and "not a limmt run record" in result.stderr
+
+
+def test_selections_among_valid_or_all_clips_less_a_list_are_rebuilt_as_made(corpus, tmp_path):
+    shutil.copytree(corpus.path, tmp_path / "pools.zarr")
+    store = Corpus.open(tmp_path / "pools.zarr", writable=True)
+    registry, roles = get_registry(), scorer_roles(get_registry())
+    listed = tmp_path / "out.txt"
+    listed.write_text("\n".join(store.clip_column("name")[:2].tolist()))
+    raw = {"type": "random", "count": 5, "embedding": "stats", "candidates": "all", "exclude": {"names_file": listed}}
+    select_clips(store, make_sampler(registry, raw), "raw", roles)
+    select_clips(store, make_sampler(registry, {"type": "all", "embedding": "stats", "candidates": "valid"}), "valid",
+                 roles)
+    scorer = stored_scorer(registry, store)
+
+    def entries() -> dict[str, dict]:
+        return {item.name: {**item.entry, "among": item.view.among} for item in Gathered(store, scorer, None).chosen}
+
+    found = entries()
+    valid = store.read_column("scores/physics/valid")
+    assert {key: found["raw"][key] for key in ("pool", "split", "candidates", "among", "stale_inputs")} == {
+        "pool": "all", "split": "train", "candidates": 38, "among": "all train clips not in out.txt",
+        "stale_inputs": []}
+    assert (found["valid"]["pool"], found["valid"]["candidates"]) == ("valid", valid.sum())
+    listed.write_text("nothing\n")  # the list edited since: the selection is flagged
+    assert entries()["raw"]["stale_inputs"] == [str(listed)]
+    listed.unlink()
+    with pytest.raises(Skip, match=f"exclusion file not found: {listed}"):
+        entries()
 
 
 def test_a_browser_shows_the_page_without_errors(report, tmp_path):

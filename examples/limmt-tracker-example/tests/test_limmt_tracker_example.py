@@ -38,7 +38,9 @@ def test_nearest_pose_errors_depend_on_the_training_set(registered, tmp_path):
 
 
 def test_limmt_track_runs_it(registered, limmt_tiny_corpus):
-    result = invoke(["track", limmt_tiny_corpus.path, "--tracker", "nearest-pose", "--set", "stride=3", "--json"])
+    # The tiny corpus has no test split: evaluated on its training clips, as a check of the plugin, not of tracking.
+    result = invoke(["track", limmt_tiny_corpus.path, "--tracker", "nearest-pose", "--set", "stride=3",
+                     "--allow-overlap", "--json"])
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["tracker"] == "nearest-pose" and report["test_clips"] == 5

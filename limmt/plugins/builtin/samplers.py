@@ -77,10 +77,11 @@ class RandomSampler(Sampler):
 
 
 class AllKept(Sampler):
-    """Every candidate: the "filter only" row (PHC-style), whatever the ratio."""
+    """Every candidate, whatever the ratio: with the kept clips, the physics filter alone (GQS 100 %); with
+    ``candidates: all``, the full data; with an exclusion list, that list's filter (PHC's)."""
 
     name = "all"
-    description = "every candidate (the physics filter alone)"
+    description = "every candidate (kept: the physics filter alone; candidates: all: the full data)"
     sized = False
     uses = frozenset()
 

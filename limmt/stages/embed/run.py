@@ -22,6 +22,7 @@ import numpy as np
 from limmt.errors import LimmtError
 from limmt.formats.corpus import Corpus
 from limmt.formats.producer import Producer, config_hash
+from limmt.formats.splits import TRAIN, split_mask
 from limmt.stages.embed.embedder import Embedder, FitProgress
 from limmt.stages.score.scorer import role_column
 from limmt.stages.select.ars import effective_dimension
@@ -62,14 +63,16 @@ class EmbedRun:
     embed_seconds: float
 
 
-def training_clips(corpus: Corpus, roles: dict[str, str]) -> np.ndarray:
-    """Indices of the clips Stage I kept (the scorer's ``keep`` column, by its column ``roles``); an error that says
-    what to run when there are none to train on."""
+def training_clips(corpus: Corpus, roles: dict[str, str], split: str | None = TRAIN) -> np.ndarray:
+    """Indices of the clips Stage I kept (the scorer's ``keep`` column, by its column ``roles``) of ``split`` (None:
+    every split), so the embedder never sees a held-out test clip; an error that says what to run when there are
+    none to train on."""
     keep = role_column(corpus, roles, "keep", f"Stage II trains on the clips Stage I keeps; run `limmt score "
                                               f"{corpus.path}` first")
-    train = np.flatnonzero(keep)
+    train = np.flatnonzero(keep & split_mask(corpus, split))
     if not train.size:
-        raise LimmtError(f"{corpus.path}: Stage I kept no clip, so there is nothing to train an embedder on")
+        where = "" if split is None else f" of the {split!r} split"
+        raise LimmtError(f"{corpus.path}: Stage I kept no clip{where}, so there is nothing to train an embedder on")
     return train
 
 
@@ -90,17 +93,18 @@ def file_sha256(path: Path) -> str:
 
 
 def embed_corpus(corpus: Corpus, embedder: Embedder, roles: dict[str, str], *, model: Path | None = None,
-                 retrain: bool = False, on_fit_progress: FitProgress | None = None,
+                 retrain: bool = False, split: str | None = TRAIN, on_fit_progress: FitProgress | None = None,
                  on_embed_progress: EmbedProgress | None = None) -> EmbedRun:
     """Train ``embedder`` on the kept clips of a writable ``corpus`` (or load ``model``, or the default model file,
     when it exists and ``retrain`` is false), embed every clip and write ``embeddings/<embedder>``.
 
     Args:
         roles: the scorer's column roles; the model trains on the clips its ``keep`` column keeps.
+        split: the split those clips come from (None: every split); every clip is embedded whatever its split.
         model: the model file to load, or to write after training (default: :func:`default_model_path`).
         retrain: train even when the model file exists (and overwrite it).
     """
-    train = training_clips(corpus, roles)
+    train = training_clips(corpus, roles, split)
     path = Path(model) if model is not None else default_model_path(corpus, embedder, train)
     started = time.perf_counter()
     trained = retrain or not path.exists()
@@ -137,7 +141,7 @@ def embed_corpus(corpus: Corpus, embedder: Embedder, roles: dict[str, str], *, m
     column = f"embeddings/{embedder.name}"
     producer = Producer(name=embedder.name, version=embedder.version,
                         config={**embedder.config.model_dump(mode="json"), "model_sha256": digest,
-                                "trained_on": int(train.size)})
+                                "trained_on": int(train.size), "split": split})
     with corpus.hold():
         corpus.write_columns({column: out}, producer)
         corpus.add_provenance("embed", {"embedder": embedder.name, "model": str(path), "model_sha256": digest,

@@ -1,13 +1,15 @@
 """The sampler interface (Stage III): choose a subset of the candidate clips from their embeddings, complexity and
 score.
 
-Candidates are the clips Stage I kept (the scorer's ``keep`` column), or, for the ablation without the filter, every
-valid clip (its ``valid`` column; every clip when it has none). A sampler declares what it ``uses`` of the
-embedding, the complexity (computed here, see :mod:`limmt.stages.select.complexity`) and the scorer's ``score``, and
-gets only those. How many to choose is ``count``, or ``ratio`` of the candidates, or ``ratio: auto`` (Adaptive Ratio
-Selection, :mod:`limmt.stages.select.ars`). A plugin registers a ``Sampler`` subclass from a ``register_samplers``
-hook; :func:`select_clips` runs it and writes ``selections/<name>``, and :func:`selection_summary` compares the
-chosen clips with the candidates.
+Candidates (``candidates``) are the clips Stage I kept (the scorer's ``keep`` column: GQS), or every valid clip (its
+``valid`` column, every clip when it has none: the filter ablated), or every clip (``all``: no Stage I, as the
+raw-data baselines); of those, only the clips of one split (``split``, train by default, so that a held-out test clip
+is never chosen) that an exclusion list does not name (``exclude``, :mod:`limmt.stages.select.exclusion`). A sampler
+declares what it ``uses`` of the embedding, the complexity (computed here, see :mod:`limmt.stages.select.complexity`)
+and the scorer's ``score``, and gets only those. How many to choose is ``count``, or ``ratio`` of the candidates, or
+``ratio: auto`` (Adaptive Ratio Selection, :mod:`limmt.stages.select.ars`). A plugin registers a ``Sampler``
+subclass from a ``register_samplers`` hook; :func:`select_clips` runs it and writes ``selections/<name>``, and
+:func:`selection_summary` compares the chosen clips with the candidates.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from limmt.formats.producer import Producer
 from limmt.plugins.registry import Registry
 from limmt.stages.select.ars import AdaptiveRatio, adaptive_ratio
 from limmt.stages.select.complexity import COMPLEXITY_COLUMN, DEFAULT_ACCELERATION_WEIGHT, corpus_complexity
+from limmt.stages.select.exclusion import Exclusion, ExclusionMatch, match_exclusion
 
 if TYPE_CHECKING:  # the store is only handed in; importing Zarr would slow down reading a spec
     from limmt.formats.corpus import Corpus
@@ -50,8 +53,16 @@ class SamplerConfig(BaseModel):
         None, description="share of the candidates to choose (0-1], or auto (Adaptive Ratio Selection); default 0.1 "
                           "when count is not given either")
     count: int | None = Field(None, ge=1, description="how many clips to choose, instead of a ratio")
-    physics_filter: bool = Field(True, description="choose among the clips Stage I kept; false (an ablation): among "
-                                                   "every valid clip")
+    candidates: Literal["kept", "valid", "all"] = Field(
+        "kept", description="choose among: kept, the clips Stage I kept (GQS); valid, those that passed its hard "
+                            "constraints (the filter ablated); all, every clip (no Stage I needed)")
+    split: str | None = Field("train", description="choose only clips of this split (clips/split), so that no "
+                                                   "held-out clip is chosen; null: any split")
+    exclude: Exclusion | None = Field(
+        None, description="clips not to choose, {names_file: FILE}: a text file (one name per line, # comments), a "
+                          "YAML list (.yaml/.yml) or a pickle (.pkl/.pickle: a list or set of names, or a dict keyed "
+                          "by them, as PHC's AMASS list) of sequence names, matched to a clip's name, file stem or "
+                          "trailing file path (CMU/01/01_01_poses), case, extension, _poses and PHC's 0- aside")
     complexity_lambda: float = Field(DEFAULT_ACCELERATION_WEIGHT, ge=0,
                                      description="s²: weight λ of ‖q̈‖² in the complexity mean_t(‖q̇‖² + λ‖q̈‖²)")
     standardize: bool = Field(True, description="give every embedding dimension unit variance over the candidates "
@@ -77,12 +88,14 @@ class Candidates:
         embeddings: (n, D) float64, standardised when the config says so.
         complexity: (n,) float64 motion complexity, rad²/s².
         score: (n,) float64, the scorer's ``score`` column (S_phy for physics), larger is better.
+        exclusion: how the config's exclusion list met the store (None without one).
     """
 
     clips: np.ndarray
     embeddings: np.ndarray | None = None
     complexity: np.ndarray | None = None
     score: np.ndarray | None = None
+    exclusion: ExclusionMatch | None = None
 
 
 class Sampler(ABC):
@@ -148,22 +161,57 @@ def embedding_name(corpus: Corpus, config: SamplerConfig) -> str:
 
 
 def candidate_mask_column(roles: dict[str, str], config: SamplerConfig) -> str | None:
-    """The column whose true rows are the candidates: the scorer's ``keep``, or without the filter its ``valid``
-    (None: every clip, for a scorer without one)."""
-    return roles["keep"] if config.physics_filter else roles.get("valid")
+    """The scorer column whose true rows are the candidates before the split and the exclusion list: its ``keep``
+    for ``kept``, its ``valid`` for ``valid`` (None: every clip, for ``all`` or a scorer without one)."""
+    if config.candidates == "kept":
+        return roles["keep"]
+    return roles.get("valid") if config.candidates == "valid" else None
+
+
+def candidate_pool(roles: dict[str, str], config: SamplerConfig) -> str:
+    """Which clips the candidates are drawn from, in the scorer's terms: ``kept``, ``valid`` or ``all`` (``valid``
+    is ``all`` for a scorer that declares no ``valid`` column)."""
+    return "all" if candidate_mask_column(roles, config) is None else config.candidates
+
+
+def candidate_clips(corpus: Corpus, config: SamplerConfig,
+                    roles: dict[str, str]) -> tuple[np.ndarray, ExclusionMatch | None]:
+    """The (n,) sorted clip indices ``config`` allows: those of its pool (see :func:`candidate_pool`) in its split
+    and not named by its exclusion list, with how that list met the store; an error saying what removed every clip
+    when none is left."""
+    mask_column = candidate_mask_column(roles, config)
+    allowed = (np.asarray(corpus.read_clip_column(mask_column, f"run `limmt score {corpus.path}` first"), dtype=bool)
+               if mask_column is not None else np.ones(corpus.n_clips, dtype=bool))
+    # How many each restriction leaves, for the error when none is left.
+    steps = [f"{int(allowed.sum())} {candidate_pool(roles, config)} clips"]
+    splits = corpus.clip_column("split")
+    hint = ""
+    if config.split is not None:
+        pooled = bool(allowed.any())
+        allowed &= splits == config.split
+        steps.append(f"{int(allowed.sum())} of them in split {config.split!r}")
+        if pooled and not allowed.any():
+            hint = "; set 'split' to one of those splits, or to null for any split"
+    exclusion = None
+    if config.exclude is not None:
+        exclusion = match_exclusion(corpus, config.exclude)
+        allowed &= ~exclusion.excluded
+        steps.append(f"{int(allowed.sum())} of them not named in {exclusion.names_file}")
+    clips = np.flatnonzero(allowed)
+    if not clips.size:
+        by_split = ", ".join(f"{split} {n}" for split, n in sorted(Counter(splits.tolist()).items())) or "none"
+        raise LimmtError(f"{corpus.path}: no clip is a candidate: {'; '.join(steps)} (the store's clips by split: "
+                         f"{by_split}){hint}")
+    return clips, exclusion
 
 
 def candidates_of(corpus: Corpus, config: SamplerConfig, roles: dict[str, str],
                   needs: frozenset[str] = frozenset(INPUTS), *, cache: bool = False) -> Candidates:
-    """The candidates ``config`` asks for, with what ``needs`` names of them, reading the scorer's results through
-    its column ``roles``; errors that say what to run when an input is missing. With ``cache`` (a writable store),
-    computed complexity is stored for the next sampler."""
+    """The candidates ``config`` asks for (:func:`candidate_clips`), with what ``needs`` names of them, reading the
+    scorer's results through its column ``roles``; errors that say what to run when an input is missing. With
+    ``cache`` (a writable store), computed complexity is stored for the next sampler."""
     score = f"run `limmt score {corpus.path}` first"
-    mask_column = candidate_mask_column(roles, config)
-    clips = (np.flatnonzero(corpus.read_clip_column(mask_column, score)) if mask_column is not None
-             else np.arange(corpus.n_clips))
-    if not clips.size:
-        raise LimmtError(f"{corpus.path}: no clip is a candidate ({'kept' if config.physics_filter else 'valid'})")
+    clips, exclusion = candidate_clips(corpus, config, roles)
     embeddings = complexity = scores = None
     if "embedding" in needs:
         name = embedding_name(corpus, config)
@@ -186,7 +234,7 @@ def candidates_of(corpus: Corpus, config: SamplerConfig, roles: dict[str, str],
             raise LimmtError(f"the sampler ranks by the scorer's score, but the scorer declares no 'score' column "
                              f"(its roles: {', '.join(roles)})")
         scores = corpus.read_clip_column(roles["score"], score)[clips].astype(np.float64)
-    return Candidates(clips, embeddings, complexity, scores)
+    return Candidates(clips, embeddings, complexity, scores, exclusion)
 
 
 def candidates_ars(candidates: Candidates, config: SamplerConfig) -> AdaptiveRatio:
@@ -221,13 +269,15 @@ def selection_size(candidates: Candidates, config: SamplerConfig) -> tuple[int, 
 @dataclass(frozen=True)
 class SelectionRun:
     """What :func:`select_clips` did: the selection's name, the sampler, the candidates and the chosen clips (both
-    sorted indices into the store), and the ARS figures when ``ratio: auto`` sized it."""
+    sorted indices into the store), the ARS figures when ``ratio: auto`` sized it, and how the exclusion list met the
+    store (None without one)."""
 
     name: str
     sampler: str
     candidates: np.ndarray
     clips: np.ndarray
     ars: AdaptiveRatio | None
+    exclusion: ExclusionMatch | None = None
 
 
 def select_clips(corpus: Corpus, sampler: Sampler, name: str, roles: dict[str, str]) -> SelectionRun:
@@ -256,7 +306,7 @@ def select_clips(corpus: Corpus, sampler: Sampler, name: str, roles: dict[str, s
     producer = Producer(name=sampler.name, version=sampler.version,
                         config={**resolved, "inputs": {path: producers[path] for path in inputs}, "count": count})
     corpus.write_selection(name, clips, producer)
-    return SelectionRun(name, sampler.name, candidates.clips, clips, ars)
+    return SelectionRun(name, sampler.name, candidates.clips, clips, ars, candidates.exclusion)
 
 
 def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
@@ -264,15 +314,22 @@ def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
     """How the clips ``run`` chose compare to its candidates, as JSON-ready values (what ``limmt select`` prints):
 
     - ``selection``, ``sampler``, ``candidates`` and ``chosen`` (counts), ``ars`` (the ARS figures, or None);
+    - ``pool`` (``kept``, ``valid`` or ``all``, see :func:`candidate_pool`) and ``split`` (None: any) the candidates
+      were drawn from, and ``exclusion`` (None without a list): its ``names_file``, ``digest``, ``entries`` (distinct
+      names), ``excluded`` (clips of the store it names), ``unmatched`` (entries naming no clip) and
+      ``unmatched_first`` (the first 10 of those, normalised, sorted);
     - ``by_source``, and ``by_behaviour`` when the store has a ``labels/behaviour`` column: per value (sorted),
       ``{"chosen": n, "candidates": n}``;
-    - ``complexity`` (rad²/s², with the λ of ``config``), and ``score`` when the scorer's ``roles`` name one: per
+    - ``complexity`` (rad²/s², with the λ of ``config``), and ``score`` when the scorer's ``roles`` name one and
+      the store holds it (a selection among ``all`` clips needs no Stage I): per
       group ``chosen`` and ``candidates``, the percentiles of :data:`SUMMARY_PERCENTILES` (``p10``, ``p50``, ``p90``).
     """
     columns = {info.path for info in corpus.columns()}
     candidates = run.candidates
     summary: dict[str, Any] = {"selection": run.name, "sampler": run.sampler, "candidates": int(candidates.size),
-                               "chosen": int(run.clips.size), "ars": dataclasses.asdict(run.ars) if run.ars else None}
+                               "chosen": int(run.clips.size), "ars": dataclasses.asdict(run.ars) if run.ars else None,
+                               "pool": candidate_pool(roles, config), "split": config.split,
+                               "exclusion": _exclusion_summary(run.exclusion)}
     groups = {"source": corpus.clip_column("source")}
     if "labels/behaviour" in columns:
         groups["behaviour"] = corpus.read_column("labels/behaviour")
@@ -280,12 +337,21 @@ def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
         chosen, pool = Counter(values[run.clips].tolist()), Counter(values[candidates].tolist())
         summary[f"by_{label}"] = {key: {"chosen": chosen.get(key, 0), "candidates": pool[key]} for key in sorted(pool)}
     figures = {"complexity": corpus_complexity(corpus, config.complexity_lambda)}
-    if "score" in roles:
+    if "score" in roles and roles["score"] in columns:
         figures["score"] = corpus.read_clip_column(roles["score"], f"run `limmt score {corpus.path}` first")
     for label, values in figures.items():
         summary[label] = {group: _percentiles(values[rows]) for group, rows in (("chosen", run.clips),
                                                                                 ("candidates", candidates))}
     return summary
+
+
+def _exclusion_summary(match: ExclusionMatch | None) -> dict[str, Any] | None:
+    """The ``exclusion`` part of :func:`selection_summary`."""
+    if match is None:
+        return None
+    return {"names_file": str(match.names_file), "digest": match.digest, "entries": match.entries,
+            "excluded": int(match.excluded.sum()), "unmatched": len(match.unmatched),
+            "unmatched_first": list(match.unmatched[:10])}
 
 
 def _percentiles(values: np.ndarray) -> dict[str, float]:

@@ -14,11 +14,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
+from limmt.formats.splits import TEST, TRAIN, split_counts, split_mask
 from limmt.jsonable import jsonable
 from limmt.plugins.registry import Registry
 from limmt.robot.spec import RobotSpec
@@ -134,17 +136,18 @@ class TrackJob:
 
 
 def prepare_track(registry: Registry, store: str | Path, tracker: str, settings: dict[str, Any] | None = None, *,
-                  keep: str | None, selection: str | None = None, test: str | None = None, seed: int | None = None,
-                  rule: str = metrics.DEFAULT_RULE, workdir: Path | None = None) -> TrackJob:
+                  keep: str | None, selection: str | None = None, test: str | None = None, split: str = TEST,
+                  allow_overlap: bool = False, seed: int | None = None, rule: str = metrics.DEFAULT_RULE,
+                  workdir: Path | None = None) -> TrackJob:
     """Check a run of ``tracker`` on clips of ``store`` and read its clips, so that bad settings fail before
     anything trains.
 
     Args:
         tracker: the tracker's name in ``registry``; ``settings`` are its settings (``{"format": ...}``).
         keep: the scorer's ``keep`` column, which says what Stage I kept (None: every clip).
-        selection: train on this selection (None: every clip Stage I kept; every clip of a store not scored yet).
-        test: evaluate on this selection of ``store``, or on the kept clips of the store at this path (None: the
-            training clips).
+        selection: train on this selection (None: every ``train`` clip Stage I kept; of a store not scored yet,
+            every ``train`` clip).
+        test, split, allow_overlap: what to evaluate on, see :func:`evaluation_clips`.
         seed: the tracker's ``seed`` setting (None: 0, for a tracker that has one).
         rule: the termination rule (see :mod:`limmt.stages.track.metrics`).
         workdir: where the tracker works (None: ``<store>.track/<tracker>`` beside the store).
@@ -152,8 +155,7 @@ def prepare_track(registry: Registry, store: str | Path, tracker: str, settings:
     Raises:
         UnknownChoiceError: for an unknown rule or tracker (the message lists them).
         LimmtError: for a seed given to a tracker without one, invalid settings (one line per problem), an unknown
-            selection, a ``test`` that is neither a selection nor a store, another store of another robot, or no
-            clips to train or evaluate on.
+            selection, no clips to train or evaluate on, or as :func:`evaluation_clips` does.
     """
     termination = metrics.termination_rule(rule)  # an unknown rule fails before anything trains
     component = registry.get("trackers", tracker)
@@ -167,11 +169,16 @@ def prepare_track(registry: Registry, store: str | Path, tracker: str, settings:
         problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'settings'}: {e['msg']}" for e in error.errors())
         raise LimmtError(f"tracker {tracker!r}: {problems}") from None
     indices, train_by = chosen_clips(corpus, selection, keep)
+    if selection is None:
+        indices = indices[split_mask(corpus, TRAIN)[indices]]
+        train_by += f", {TRAIN} split"
+    if not indices.size:
+        raise LimmtError(f"no clips to train on ({train_by})")
     train = corpus.read_clips(indices)
-    test_store, tested, test_by = _test_clips(corpus, test, keep, train, train_by)
-    if not train or not tested:
-        raise LimmtError(f"no clips to {'train on' if not train else 'evaluate on'} "
-                         f"({train_by if not train else test_by})")
+    test_store, tested, test_by = evaluation_clips(corpus, indices, keep, test=test, split=split,
+                                                   allow_overlap=allow_overlap)
+    if not tested:
+        raise LimmtError(f"no clips to evaluate on ({test_by})")
     workdir = workdir or Path(store).with_name(f"{Path(store).name}.track") / tracker
     labels = {"store": str(corpus.path), "workdir": str(workdir), "package": component.package,
               "figures": "policy" if built.learns else "feasibility probe",
@@ -182,21 +189,51 @@ def prepare_track(registry: Registry, store: str | Path, tracker: str, settings:
                     0 if seed is None else seed, termination, labels)
 
 
-def _test_clips(corpus: Corpus, test: str | None, keep: str | None, train: list[Clip],
-                train_by: str) -> tuple[Path, list[Clip], str]:
-    """The store, clips and description of the test clips ``test`` names: a selection of ``corpus``, another
-    store's kept clips (by the ``keep`` column; it must hold clips of the same robot), or (None) the training
-    clips."""
+def evaluation_clips(corpus: Corpus, train: np.ndarray, keep: str | None, *, test: str | None = None,
+                     split: str = TEST, allow_overlap: bool = False) -> tuple[Path, list[Clip], str]:
+    """The store, clips and description of what a tracker trained on clips ``train`` (indices into ``corpus``) is
+    evaluated on: the selection ``test`` of ``corpus``, the kept clips of the store at path ``test`` (same robot; of
+    its ``split`` clips when it has any, e.g. AMASS's official test split), or (None) the clips of ``split`` that
+    Stage I kept (by the ``keep`` column).
+
+    A tracker evaluated on clips it trained on measures memory, not tracking, so a test clip that is also a training
+    clip (the same clip_id) is an error unless ``allow_overlap``; a store with no ``split`` clips then evaluates on
+    the training clips.
+
+    Raises:
+        LimmtError: ``test`` is neither a selection nor a store, the other store holds another robot's clips, no clip
+            of ``split`` was kept (without ``allow_overlap``), or test and training clips overlap.
+    """
+    train_ids = set(corpus.clip_column("clip_id")[train].tolist())
     if test is None:
-        return corpus.path, train, train_by
-    if test in {info.name for info in corpus.selections()}:
+        if not (corpus.clip_column("split") == split).any():
+            if allow_overlap:
+                return corpus.path, corpus.read_clips(train), "the training clips (allow_overlap)"
+            counts = ", ".join(f"{name} {count:,}" for name, count in split_counts(corpus).items())
+            raise LimmtError(f"{corpus.path} has no {split!r} clips to evaluate on (clips per split: {counts}); hold "
+                             f"some out with `limmt corpus split {corpus.path} --test 0.2`, name a test selection or "
+                             f"store (--test), or evaluate on the training clips (--allow-overlap)")
+        indices, chosen_by = chosen_clips(corpus, None, keep)
+        indices = indices[split_mask(corpus, split)[indices]]
+        store, ids, chosen_by = corpus, corpus.clip_column("clip_id")[indices], f"{chosen_by}, {split} split"
+    elif test in {info.name for info in corpus.selections()}:
         indices, chosen_by = chosen_clips(corpus, test, keep)
-        return corpus.path, corpus.read_clips(indices), chosen_by
-    if not Path(test).exists():
+        store, ids = corpus, corpus.clip_column("clip_id")[indices]
+    elif Path(test).exists():
+        store = Corpus.open(test)
+        if store.robot_name != corpus.robot_name:
+            raise LimmtError(f"--test {test} holds {store.robot_name} clips; {corpus.path} holds {corpus.robot_name} "
+                             f"clips")
+        indices, chosen_by = chosen_clips(store, None, keep)
+        if (store.clip_column("split") == split).any():  # a store with a held-out split is evaluated on it
+            indices, chosen_by = indices[split_mask(store, split)[indices]], f"{chosen_by}, {split} split"
+        ids, chosen_by = store.clip_column("clip_id")[indices], f"{store.path}: {chosen_by}"
+    else:
         names = ", ".join(info.name for info in corpus.selections()) or "(none)"
         raise LimmtError(f"--test {test!r} is neither a selection of {corpus.path} (selections: {names}) nor a store")
-    other = Corpus.open(test)
-    if other.robot_name != corpus.robot_name:
-        raise LimmtError(f"--test {test} holds {other.robot_name} clips; {corpus.path} holds {corpus.robot_name} clips")
-    indices, chosen_by = chosen_clips(other, None, keep)
-    return other.path, other.read_clips(indices), f"{other.path}: {chosen_by}"
+    shared = sorted(train_ids.intersection(ids.tolist()))
+    if shared and not allow_overlap:
+        raise LimmtError(f"{len(shared):,} of the {ids.size:,} test clips ({chosen_by}) are training clips too; a "
+                         f"tracker evaluated on what it trained on measures memory. Hold clips out with `limmt "
+                         f"corpus split`, or allow it (--allow-overlap; allow_overlap: true in a spec)")
+    return store.path, store.read_clips(indices), chosen_by

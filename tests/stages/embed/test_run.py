@@ -106,3 +106,20 @@ def test_the_embed_summary_is_the_run_and_the_statistics_of_its_column(scored):
     assert summary["run"]["column"] == "embeddings/stats" and summary["run"]["trained_on"] == run.trained_on
     assert summary["embedding"] == embedding_statistics(scored.read_column("embeddings/stats"))
     assert summary["embedding"]["dimension"] == 4
+
+
+def test_the_embedder_never_trains_on_held_out_clips(scored):
+    from limmt.formats.splits import split_corpus
+
+    split_corpus(Corpus.open(scored.path, writable=True), 0.25, by="clip", seed=1)
+    corpus = Corpus.open(scored.path, writable=True)
+    keep, split = corpus.read_column("scores/physics/keep"), corpus.clip_column("split")
+    train = training_clips(corpus, ROLES)
+    assert np.array_equal(train, np.flatnonzero(keep & (split == "train"))) and (split[train] == "train").all()
+    assert training_clips(corpus, ROLES, None).size == keep.sum() > train.size
+    run = embed_corpus(corpus, make_embedder(REGISTRY, {"type": "stats"}), ROLES)
+    assert run.trained_on == train.size and run.clips == corpus.n_clips
+    info = {c.path: c for c in Corpus.open(corpus.path).columns()}["embeddings/stats"]
+    assert info.producer["config"]["split"] == "train"
+    with pytest.raises(LimmtError, match="no 'valid' clips"):
+        training_clips(corpus, ROLES, "valid")

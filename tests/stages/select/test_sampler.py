@@ -3,10 +3,14 @@ selection size (ratio, count, ARS), the written selection and the errors that sa
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import pickle
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from limmt.errors import LimmtError
 from limmt.formats.corpus import Corpus
@@ -15,6 +19,7 @@ from limmt.plugins import get_registry
 from limmt.robot.spec import ROOT_DIM
 from limmt.stages.select.ars import adaptive_ratio
 from limmt.stages.select.complexity import COMPLEXITY_COLUMN, corpus_complexity, motion_complexity
+from limmt.stages.select.exclusion import clip_keys, normalise_name
 from limmt.stages.select.sampler import (
     SUMMARY_PERCENTILES,
     SamplerConfig,
@@ -58,9 +63,10 @@ def test_candidates_are_the_kept_clips_standardised(corpus):
     np.testing.assert_allclose(candidates.embeddings.std(axis=0), 1.0)
     raw = candidates_of(corpus, SamplerConfig(standardize=False), ROLES)
     np.testing.assert_array_equal(raw.embeddings, corpus.read_column("embeddings/pae")[:40])
-    assert candidates_of(corpus, SamplerConfig(physics_filter=False), ROLES).clips.size == 45  # the ablation: valid
+    assert candidates_of(corpus, SamplerConfig(candidates="valid"), ROLES).clips.size == 45  # the filter ablated
+    assert candidates_of(corpus, SamplerConfig(candidates="all"), ROLES).clips.size == N  # no Stage I
     without_valid = {"keep": ROLES["keep"]}
-    assert candidates_of(corpus, SamplerConfig(physics_filter=False), without_valid, frozenset()).clips.size == N
+    assert candidates_of(corpus, SamplerConfig(candidates="valid"), without_valid, frozenset()).clips.size == N
 
 
 def test_selection_size(corpus):
@@ -150,7 +156,7 @@ def test_ars_of_the_candidates_is_the_ars_that_sizes_a_selection(corpus):
     assert ars == selection_size(candidates, config)[1]
     # The candidates' embeddings are standardised once, by candidates_of, not again by ARS.
     assert ars == adaptive_ratio(candidates.embeddings, c=0.5, variance=0.95, standardize=False)
-    assert corpus_ars(corpus, SamplerConfig(ratio="auto", physics_filter=False), ROLES).n == 45
+    assert corpus_ars(corpus, SamplerConfig(ratio="auto", candidates="valid"), ROLES).n == 45
     assert corpus_ars(corpus, SamplerConfig(ratio="auto", ars_c=1.0), ROLES).ratio == pytest.approx(2 * ars.ratio)
 
 
@@ -173,3 +179,150 @@ def test_the_selection_summary_compares_the_chosen_clips_with_the_candidates(cor
     assert labelled["by_behaviour"] == behaviours and "score" not in labelled
     auto = select_clips(corpus, sampler({"type": "random", "ratio": "auto"}), "auto", ROLES)
     assert selection_summary(corpus, auto, SamplerConfig(), ROLES)["ars"]["count"] == auto.clips.size
+
+
+def test_candidates_all_needs_no_stage_one(tmp_path):
+    bare = make_corpus(tmp_path / "bare.zarr", [make_clip(frames=20, seed=i) for i in range(12)])
+    bare = Corpus.open(bare.path, writable=True)
+    with pytest.raises(LimmtError, match="no scores/test/keep column; run `limmt score"):
+        select_clips(bare, sampler({"type": "random", "count": 3}), "kept", ROLES)  # kept, the default
+    run = select_clips(bare, sampler({"type": "random", "count": 3, "candidates": "all"}), "raw", ROLES)
+    assert run.candidates.tolist() == list(range(12)) and run.clips.size == 3
+    full = select_clips(bare, sampler({"type": "all", "candidates": "all"}), "full", ROLES)
+    assert full.clips.tolist() == list(range(12))
+    producer = {s.name: s for s in bare.selections()}["raw"].producer
+    assert producer["config"]["candidates"] == "all" and producer["config"]["inputs"] == {}
+    summary = selection_summary(bare, run, sampler({"type": "random", "candidates": "all"}).config, ROLES)
+    assert summary["pool"] == "all" and summary["split"] == "train" and summary["exclusion"] is None
+    assert "score" not in summary and summary["candidates"] == 12  # no Stage I, so no score figures
+    with pytest.raises(LimmtError, match="holds no embedding"):  # a sampler that reads an embedding still needs one
+        select_clips(bare, sampler({"type": "wfps", "count": 3, "candidates": "all"}), "w", ROLES)
+    with pytest.raises(ValueError, match="'kept', 'valid' or 'all'"):
+        SamplerConfig(candidates="raw")
+
+
+def test_valid_candidates_are_read_from_the_valid_column(corpus):
+    kept = select_clips(corpus, sampler({"type": "all"}), "kept", ROLES)
+    valid = select_clips(corpus, sampler({"type": "all", "candidates": "valid"}), "valid", ROLES)
+    assert kept.clips.tolist() == list(range(40)) and valid.clips.tolist() == list(range(45))
+    inputs = {s.name: set(s.producer["config"]["inputs"]) for s in corpus.selections()}
+    assert inputs == {"kept": {ROLES["keep"]}, "valid": {ROLES["valid"]}}
+
+
+def split_corpus(tmp_path: Path) -> Corpus:
+    """10 clips, the last 4 in split test, all kept."""
+    store = Corpus.create(tmp_path / "split.zarr", make_corpus(tmp_path / "x.zarr", []).robot)
+    with store.writer() as writer:
+        for i in range(10):
+            writer.append(make_clip(frames=20, seed=i), split="test" if i >= 6 else None)
+    store = Corpus.open(store.path, writable=True)
+    store.write_columns({ROLES["keep"]: np.ones(10, bool), ROLES["valid"]: np.ones(10, bool)},
+                        Producer(name="test", version="1"))
+    return store
+
+
+def test_the_split_keeps_held_out_clips_out(tmp_path):
+    store = split_corpus(tmp_path)
+    assert store.clip_column("split").tolist() == ["train"] * 6 + ["test"] * 4
+    assert select_clips(store, sampler({"type": "all"}), "train", ROLES).clips.tolist() == list(range(6))
+    assert candidates_of(store, SamplerConfig(split="test"), ROLES, frozenset()).clips.tolist() == [6, 7, 8, 9]
+    assert candidates_of(store, SamplerConfig(split=None), ROLES, frozenset()).clips.size == 10  # any split
+    with pytest.raises(LimmtError, match=r"no clip is a candidate: 10 kept clips; 0 of them in split 'valid' \(the "
+                                         r"store's clips by split: test 4, train 6\); set 'split' to one of"):
+        candidates_of(store, SamplerConfig(split="valid"), ROLES, frozenset())
+
+
+AMASS = "/data/AMASS/{}.npz"
+SEQUENCES = ["CMU/01/01_01_poses", "CMU/01/01_02_poses", "KIT/3/walking_slow08_poses", "ACCAD/Female1/A1 - Stand_poses",
+             "HDM05/bk/HDM_bk_01-01_01_120_stageii"]
+"""AMASS files as the importer stores them: name the file stem, file its path."""
+
+
+def amass_corpus(tmp_path: Path) -> Corpus:
+    store = make_corpus(tmp_path / "amass.zarr", [
+        dataclasses.replace(make_clip(frames=20, seed=i, name=Path(seq).name), file=AMASS.format(seq))
+        for i, seq in enumerate(SEQUENCES)])
+    return Corpus.open(store.path, writable=True)
+
+
+def test_exclusion_names_match_by_name_file_stem_or_amass_path():
+    assert normalise_name("0-CMU_01_01_01_poses") == normalise_name("cmu\\01\\01_01_poses.npz") == "cmu_01_01_01"
+    assert normalise_name("walk[0:120]") == "walk" and normalise_name("  A1 - Stand_poses.NPZ ") == "a1 - stand"
+    keys = clip_keys("01_01_poses", AMASS.format("CMU/01/01_01_poses"))
+    assert {"01_01", "01_01_01", "cmu_01_01_01", "amass_cmu_01_01_01"} <= keys
+    assert clip_keys("01_01_poses[0:120]", "") == {"01_01"}  # a segment goes with its sequence
+
+
+@pytest.mark.parametrize("layout", ["text", "yaml", "pickle-list", "pickle-set", "pickle-dict", "pickle-numpy"])
+def test_an_exclusion_list_keeps_the_clips_it_names_out(tmp_path, layout):
+    store = amass_corpus(tmp_path)
+    names = ["CMU/01/01_01_poses.npz",  # a path, with extension
+             "0-KIT_3_walking_slow08_poses",  # PHC's key
+             "A1 - Stand_poses",  # a name
+             "0-CMU_99_99_01_poses"]  # in no store here
+    path = tmp_path / {"text": "x.txt", "yaml": "x.yaml"}.get(layout, "x.pkl")
+    if layout == "text":
+        path.write_text("# PHC's list\n" + "\n".join(f"{name}  # why\n" for name in names))
+    elif layout == "yaml":
+        path.write_text(yaml.safe_dump(names))
+    else:
+        data = {"pickle-list": names, "pickle-set": set(names), "pickle-numpy": np.array(names),
+                "pickle-dict": {name: {"issue": "sitting", "idxes": np.arange(3)} for name in names}}[layout]
+        path.write_bytes(pickle.dumps(data))
+    config = {"type": "all", "candidates": "all", "exclude": {"names_file": str(path)}}
+    run = select_clips(store, sampler(config), "kept-out", ROLES)
+    assert run.clips.tolist() == [1, 4]
+    summary = selection_summary(store, run, sampler(config).config, ROLES)
+    assert summary["exclusion"] == {"names_file": str(path), "digest": sampler(config).config.exclude.digest,
+                                    "entries": 4, "excluded": 3, "unmatched": 1, "unmatched_first": ["cmu_99_99_01"]}
+
+
+def test_a_pickle_that_would_run_code_is_refused_unrun(tmp_path):
+    marker = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            return os.system, (f"touch {marker}",)
+
+    path = tmp_path / "evil.pkl"
+    path.write_bytes(pickle.dumps([Payload()]))
+    with pytest.raises(ValueError, match=rf"exclusion file {path} refused: it refers to (posix|os)\.system"):
+        SamplerConfig(exclude={"names_file": path})
+    assert not marker.exists()
+    path.write_bytes(pickle.dumps(Producer(name="x", version="1")))  # any class: refused too
+    with pytest.raises(ValueError, match="refers to limmt.formats.producer.Producer"):
+        SamplerConfig(exclude={"names_file": path})
+
+
+def test_exclusion_file_errors_name_the_file(tmp_path):
+    with pytest.raises(ValueError, match=f"exclusion file not found: {tmp_path / 'gone.txt'}"):
+        SamplerConfig(exclude={"names_file": tmp_path / "gone.txt"})
+    (tmp_path / "map.yaml").write_text("a: 1\n")
+    with pytest.raises(ValueError, match="map.yaml holds a YAML dict; expected a list of names"):
+        SamplerConfig(exclude={"names_file": tmp_path / "map.yaml"})
+    (tmp_path / "ints.pkl").write_bytes(pickle.dumps([1, 2]))
+    with pytest.raises(ValueError, match="ints.pkl: every entry must be a name"):
+        SamplerConfig(exclude={"names_file": tmp_path / "ints.pkl"})
+    (tmp_path / "cut.pkl").write_bytes(pickle.dumps(["a", "b"])[:-3])
+    with pytest.raises(ValueError, match="cut.pkl is not a readable pickle"):
+        SamplerConfig(exclude={"names_file": tmp_path / "cut.pkl"})
+
+
+def test_the_exclusion_lists_content_is_part_of_the_selections_stamp(tmp_path):
+    store = amass_corpus(tmp_path)
+    path = tmp_path / "x.txt"
+
+    def stamp(text: str) -> str:
+        path.write_text(text)
+        select_clips(store, sampler({"type": "all", "candidates": "all", "exclude": {"names_file": str(path)}}), "s",
+                     ROLES)
+        return {s.name: s for s in store.selections()}["s"].producer["config_hash"]
+
+    first = stamp("01_01_poses\n")
+    assert stamp("01_01_poses\n") == first  # the same list, the same stamp
+    assert stamp("01_01_poses\n01_02_poses\n") != first and store.read_selection("s").tolist() == [2, 3, 4]
+    config = SamplerConfig(exclude={"names_file": path})
+    assert SamplerConfig.model_validate(config.model_dump()).exclude.digest == config.exclude.digest  # a round trip
+    path.write_text("edited\n")
+    with pytest.raises(ValueError, match=f"exclusion file {path} changed: its content's digest is"):
+        SamplerConfig.model_validate(config.model_dump())

@@ -71,9 +71,9 @@ def test_track_trains_on_a_selection_and_evaluates_on_another(store, commands, t
 
 
 def test_track_prints_a_table_and_defaults_to_the_kept_clips(store, commands, tmp_path):
-    result = run("track", store, "--tracker", "command", *commands, "--workdir", tmp_path / "w")
+    result = run("track", store, "--tracker", "command", *commands, "--workdir", tmp_path / "w", "--allow-overlap")
     assert result.exit_code == 0, result.output
-    assert "training on 4 clips (all)" in result.stderr  # an unscored store: every clip
+    assert "training on 4 clips (all, train split)" in result.stderr  # an unscored store: every clip
     for text in ("m0", "m3", "at 20", "SR 0.750 (3/4; termination rule phc, threshold 0.5 m)",
                  "over successful rollouts: MPJPE"):
         assert text in result.stdout
@@ -116,11 +116,11 @@ class ProbePlugin:
 
 def test_a_tracker_that_does_not_learn_is_labelled_a_probe(limmt_plugin_manager, store):
     limmt_plugin_manager.register(ProbePlugin(), name="probe-plugin")
-    result = run("track", store, "--tracker", "probe")
+    result = run("track", store, "--tracker", "probe", "--allow-overlap")
     assert result.exit_code == 0, result.output
     assert "probe does not learn: these figures are a feasibility probe" in result.stdout
     assert "SR 1.000 (4/4" in result.stdout
-    report = json.loads(run("track", store, "--tracker", "probe", "--json").stdout)
+    report = json.loads(run("track", store, "--tracker", "probe", "--allow-overlap", "--json").stdout)
     assert report["learns"] is False and report["figures"] == "feasibility probe"
 
 
@@ -172,9 +172,14 @@ def test_a_job_trains_on_a_selection_and_tests_on_another_with_its_labels(probe,
     assert results["seeds"][0]["aggregate"]["success_rate"] == 1.0
 
 
-def test_without_test_clips_a_job_tests_on_its_training_clips(probe, store, tmp_path):
-    job = prepare_track(probe, store, "probe", keep=None, rule="beyondmimic", workdir=tmp_path / "w")
-    assert job.train_by == job.test_by == "all" and [c.name for c in job.test] == ["m0", "m1", "m2", "m3"]
+def test_without_test_clips_a_job_tests_on_its_training_clips_only_when_allowed(probe, store, tmp_path):
+    with pytest.raises(LimmtError, match=r"no 'test' clips to evaluate on \(clips per split: train 4\).*corpus "
+                                         r"split.*--allow-overlap"):
+        prepare_track(probe, store, "probe", keep=None)
+    job = prepare_track(probe, store, "probe", keep=None, rule="beyondmimic", workdir=tmp_path / "w",
+                        allow_overlap=True)
+    assert job.train_by == "all, train split" and job.test_by == "the training clips (allow_overlap)"
+    assert [c.name for c in job.test] == ["m0", "m1", "m2", "m3"]
     assert job.workdir == tmp_path / "w" and job.rule.name == "beyondmimic"
     assert job.labels["threshold_m"] == termination_rule("beyondmimic").threshold
 
@@ -202,3 +207,38 @@ def test_a_job_that_cannot_run_fails_before_anything_trains(probe, store, argume
     Corpus.open(store, writable=True).write_selection("none", [], Producer(name="test", version="1"))
     with pytest.raises(error, match=message):
         prepare_track(probe, store, "probe", keep=None, **arguments)
+
+
+def test_by_default_a_job_trains_on_train_clips_and_evaluates_on_the_kept_test_clips(probe, tmp_path):
+    from limmt.formats.splits import split_corpus
+
+    clips = [make_clip(frames=30, seed=i, name=f"m{i}") for i in range(10)]
+    corpus = make_corpus(tmp_path / "s.zarr", clips)
+    split_corpus(corpus, 0.3, by="clip", seed=2)
+    corpus = Corpus.open(corpus.path, writable=True)
+    keep = np.arange(10) != 9
+    corpus.write_column("scores/test/keep", keep, Producer(name="test", version="1"))
+    split = corpus.clip_column("split")
+    job = prepare_track(probe, corpus.path, "probe", keep="scores/test/keep")
+    names = corpus.clip_column("name")
+    assert [c.name for c in job.train] == names[keep & (split == "train")].tolist()
+    assert [c.name for c in job.test] == names[keep & (split == "test")].tolist()
+    assert job.test_by == "scores/test/keep, test split" and job.train_by == "scores/test/keep, train split"
+    corpus.write_selection("everything", range(10), Producer(name="test", version="1"))
+    with pytest.raises(LimmtError, match=r"\d+ of the \d+ test clips \(scores/test/keep, test split\) are training "
+                                         r"clips too.*--allow-overlap"):
+        prepare_track(probe, corpus.path, "probe", keep="scores/test/keep", selection="everything")
+    overlapping = prepare_track(probe, corpus.path, "probe", keep="scores/test/keep", selection="everything",
+                                allow_overlap=True)
+    assert len(overlapping.test) == len(job.test)
+
+
+def test_another_store_with_a_test_split_is_evaluated_on_it(probe, store, tmp_path):
+    from limmt.formats.splits import split_corpus
+
+    other = make_corpus(tmp_path / "other.zarr", [make_clip(frames=25, seed=20 + i, name=f"x{i}") for i in range(6)])
+    split_corpus(other, 0.5, by="clip", seed=0)
+    held = Corpus.open(other.path).clip_column("split") == "test"
+    job = prepare_track(probe, store, "probe", keep=None, selection="main", test=str(other.path))
+    assert [c.name for c in job.test] == Corpus.open(other.path).clip_column("name")[held].tolist()
+    assert job.test_by == f"{other.path}: all, test split"
