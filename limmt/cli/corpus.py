@@ -48,12 +48,16 @@ def _open(store: Path) -> Corpus:
 @click.option("--source", help="Dataset label for the clips (default: each file's format name).")
 @click.option("--split", default="train", show_default=True, help="Split label for the clips.")
 @click.option("--strict", is_flag=True, help="Stop at the first bad file and keep nothing of this import.")
+@click.option("--trust-pickles", is_flag=True,
+              help="Unpickle motion pickles (GMR pkl, PHUMA npy) whatever they hold; unpickling can run code. By "
+                   "default a pickle holding more than plain data and numpy arrays is refused as that file's failure.")
 @click.option("--body-model", type=click.Path(path_type=Path, file_okay=False),
               help="A folder of licensed SMPL/SMPL+H/SMPL-X model files: human clips get each subject's exact "
                    "rest joints from its betas (default: the built-in mean shape).")
 @json_option
 def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None, robot_name: str,
-                  source: str | None, split: str, strict: bool, body_model: Path | None, json_: bool) -> None:
+                  source: str | None, split: str, strict: bool, trust_pickles: bool, body_model: Path | None,
+                  json_: bool) -> None:
     """Import motion files and folders (searched recursively) into a corpus store.
 
     A file that cannot be read is reported with its reason and skipped; the other files are imported. Motions the
@@ -71,8 +75,8 @@ def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None,
 
         report = import_files(
             paths, store, formats=get_registry().objects("formats"), robot=load_robot(robot_name),
-            format_name=format_name, source=source, split=split, strict=strict, body_model=body_model,
-            on_file=advance, provenance=provenance(),
+            format_name=format_name, source=source, split=split, strict=strict, trust_pickles=trust_pickles,
+            body_model=body_model, on_file=advance, provenance=provenance(),
         )
     if json_:
         print_json(report.to_json())

@@ -16,18 +16,13 @@ import yaml
 
 from limmt.formats.base import ExportEntry, MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
-from limmt.formats.pickled import read_pickled_motion
+from limmt.formats.pickled import load_pickle_file, read_pickled_motion
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
 from limmt.robot.spec import RobotSpec
 
 KEYS = ("root_pos", "root_rot", "dof_pos", "fps")
 
 LIBRARY_FILE = "motions.yaml"
-
-
-def _load_pickle(path: Path) -> object:
-    with path.open("rb") as f:
-        return pickle.load(f)
 
 
 class GmrPkl(MotionFormat):
@@ -37,7 +32,7 @@ class GmrPkl(MotionFormat):
     quaternion_order = "xyzw"
 
     def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
-        data = read_pickled_motion(path, _load_pickle, "GMR motion", KEYS)
+        data = read_pickled_motion(path, load_pickle_file, "GMR motion", KEYS)
         return [clip_from_file(path, robot, fps=float(data["fps"]), root_pos=data["root_pos"],
                            root_quat_wxyz=xyzw_to_wxyz(np.asarray(data["root_rot"])),
                            joints=np.asarray(data["dof_pos"]))]

@@ -7,6 +7,7 @@ takes files of one kind, into a store of that kind.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
@@ -18,6 +19,7 @@ from limmt.formats.base import MotionFormat
 from limmt.formats.corpus import Corpus, CorpusWriter
 from limmt.formats.discover import discover
 from limmt.formats.metadata import read_root_attrs
+from limmt.formats.pickled import trusted_pickles
 from limmt.robot.spec import RobotSpec
 
 
@@ -57,6 +59,7 @@ def import_files(
     split: str = "train",
     body_model: str | Path | None = None,
     strict: bool = False,
+    trust_pickles: bool = False,
     provenance: dict[str, Any] | None = None,
     on_file: Callable[[Path, int, int], None] | None = None,
 ) -> ImportReport:
@@ -70,6 +73,8 @@ def import_files(
         body_model: a folder of licensed SMPL / SMPL+H / SMPL-X model files: human files then get each subject's
             exact rest joints from its betas, instead of the built-in mean shape.
         strict: stop at the first bad file and leave the store exactly as it was before this import.
+        trust_pickles: unpickle motion pickles (GMR pkl, PHUMA npy) as they are, objects and code included; by
+            default one that holds more than plain data is that file's failure (:mod:`limmt.formats.pickled`).
         on_file: called after each file with (path, files done, files total), for progress display.
 
     Raises:
@@ -81,28 +86,33 @@ def import_files(
     body_models = BodyModels(body_model) if body_model is not None else None
     found = discover(paths, formats, format_name)
     report = ImportReport(store=str(store), files=len(found.files), ignored=len(found.ignored),
-                          failures=[(str(p), r) for p, r in found.problems])
+                          failures=[(_shown(p), r) for p, r in found.problems])
     if strict and report.failures:
         raise LimmtError(f"{report.failures[0][0]}: {report.failures[0][1]}")
     if not found.files:
         return report
-    kind = _kind_of(found.files, store)
+    kind, files, strays = _kind_of(found.files, store)
+    report.failures += [(_shown(path), reason) for path, reason in strays]
+    if strict and strays:
+        raise LimmtError(f"{report.failures[0][0]}: {report.failures[0][1]}")
     with ExitStack() as stack:
+        stack.enter_context(trusted_pickles(trust_pickles))
         writer: CorpusWriter | None = None
         if kind == "robot" or Path(store).exists():
             corpus = (Corpus.open_or_create(store, robot, provenance=provenance) if kind == "robot"
                       else Corpus.open(store, writable=True))
             writer = stack.enter_context(corpus.writer(provenance=provenance))
         start_frames = writer.corpus.n_frames if writer is not None else 0
-        for done, (path, fmt) in enumerate(found.files, start=1):
+        for done, (path, fmt) in enumerate(files, start=1):
             try:
+                _check_name(path)
                 motions = fmt.read_human(path, body_models) if kind == "human" else fmt.read(path, robot)
             except MotionFileError as error:
                 if strict:
                     if writer is not None:
                         writer.abort()
                     raise
-                report.failures.append((str(path), error.reason))
+                report.failures.append((_shown(path), error.reason))
             else:
                 for motion in motions:
                     if writer is None:  # a new human store, on the skeleton of its first motion
@@ -120,11 +130,15 @@ def import_files(
     return report
 
 
-def _kind_of(files: list[tuple[Path, MotionFormat]], store: str | Path) -> str:
-    """The one kind (``robot`` or ``human``) of motion the files hold, which the store must hold too if it exists.
+def _kind_of(files: list[tuple[Path, MotionFormat]],
+             store: str | Path) -> tuple[str, list[tuple[Path, MotionFormat]], list[tuple[Path, str]]]:
+    """The kind (``robot`` or ``human``) of motion to import, the files of that kind, and each file of the other kind
+    with why it is not imported. The kind is the store's when it exists, else the one most files hold: one stray file
+    of the other kind (a BVH among robot CSVs) is that file's failure, not the import's.
 
     Raises:
-        LimmtError: naming the files of each kind, or the store's kind and the files'.
+        LimmtError: every file is of another kind than the store's, or as many files are of one kind as of the other
+            (naming the files of each kind).
     """
     by_kind: dict[str, list[tuple[Path, MotionFormat]]] = {}
     for path, fmt in files:
@@ -135,14 +149,31 @@ def _kind_of(files: list[tuple[Path, MotionFormat]], store: str | Path) -> str:
         formats = ", ".join(sorted({fmt.name for _, fmt in members}))
         return f"{kind} motion ({len(members)} files of {formats}, e.g. {members[0][0]})"
 
-    if len(by_kind) > 1:
+    if Path(store).exists():
+        kind = read_root_attrs(store)["kind"]
+        if kind not in by_kind:
+            (other,) = by_kind
+            hint = " (retarget it with `limmt retarget`)" if kind == "human" else ""
+            raise LimmtError(f"{store} holds {kind} motion{hint}; the files hold {describe(other)}: import them into "
+                             f"a {other} store")
+    elif len(by_kind) > 1 and len(by_kind["robot"]) == len(by_kind["human"]):
         raise LimmtError(f"cannot import {' and '.join(describe(kind) for kind in sorted(by_kind))} together; "
                          f"import each kind into its own store")
-    (kind,) = by_kind
-    if Path(store).exists():
-        held = read_root_attrs(store)["kind"]
-        if held != kind:
-            hint = " (retarget it with `limmt retarget`)" if held == "human" else ""
-            raise LimmtError(f"{store} holds {held} motion{hint}; the files hold {describe(kind)}: import them into "
-                             f"a {kind} store")
-    return kind
+    else:
+        kind = max(by_kind, key=lambda name: len(by_kind[name]))
+    strays = [(path, f"holds {other} motion ({fmt.name}) among {kind} motion; import it into a {other} store")
+              for other, members in by_kind.items() if other != kind for path, fmt in members]
+    return kind, by_kind[kind], strays
+
+
+def _check_name(path: Path) -> None:
+    """A file whose name is not UTF-8 (undecodable bytes, kept as surrogates) cannot be stored in ``clips/file``."""
+    try:
+        str(path).encode("utf-8")
+    except UnicodeEncodeError:
+        raise MotionFileError(path, "its name is not valid UTF-8; rename the file") from None
+
+
+def _shown(path: Path) -> str:
+    """``path`` as text that prints and serialises: bytes of a name that are not UTF-8 become U+FFFD."""
+    return os.fsencode(path).decode("utf-8", "replace")

@@ -5,13 +5,12 @@ in the 29-DoF order with the wrist joints at 0 and listed as missing."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
 from limmt.formats.clip import Clip
-from limmt.formats.pickled import read_pickled_motion
+from limmt.formats.pickled import load_npy_object, read_pickled_motion
 from limmt.quaternion import wxyz_to_xyzw, xyzw_to_wxyz
 from limmt.robot.spec import RobotSpec
 
@@ -37,7 +36,7 @@ class PhumaNpy(MotionFormat):
         return header[2] == np.dtype(object)
 
     def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
-        data = read_pickled_motion(path, _load_npy_dict, "PHUMA G1 motion", KEYS)
+        data = read_pickled_motion(path, load_npy_object, "PHUMA G1 motion", KEYS)
         return [clip_from_file(path, robot, fps=float(data["fps"]), root_pos=data["root_trans"],
                                root_quat_wxyz=xyzw_to_wxyz(np.asarray(data["root_ori"])),
                                joints=np.asarray(data["dof_pos"]))]
@@ -57,8 +56,3 @@ class PhumaNpy(MotionFormat):
         }
         with path.open("wb") as f:
             np.save(f, np.array(motion, dtype=object), allow_pickle=True)
-
-
-def _load_npy_dict(path: Path) -> Any:
-    data = np.load(path, allow_pickle=True)
-    return data.item() if data.dtype == object and data.shape == () else data

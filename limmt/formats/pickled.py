@@ -1,16 +1,20 @@
-"""Reading pickles: the motion dicts that PHUMA (``.npy``) and GMR (``.pkl``) write, and plain data.
+"""Reading pickles: the motion dicts that PHUMA (``.npy``) and GMR / TWIST2 (``.pkl``) write, and plain data.
 
-Unpickling a motion dict runs code from the file: import such files only from sources you trust.
-:func:`load_data_pickle` reads pickles of plain data (lists, dicts, strings, numpy arrays) without running any: a
-global outside :data:`_SAFE_GLOBALS` is refused before it is looked up.
+Unpickling can run any code a file holds. :func:`load_data_pickle` reads pickles of plain data (lists, dicts,
+strings, numbers, numpy arrays and dtypes: what GMR, TWIST2 and PHUMA files hold) without running any: a global
+outside :data:`_SAFE_GLOBALS` is refused before it is looked up. Motion files are read so by default; inside
+``with trusted_pickles():`` (``limmt corpus import --trust-pickles``, ``trust_pickles: true`` in a spec's files
+source) they are unpickled as they are, objects and all.
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import pickle
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Any
 
@@ -57,17 +61,60 @@ def load_data_pickle(data: bytes) -> Any:
     return _DataUnpickler(io.BytesIO(data)).load()
 
 
+_TRUSTED: ContextVar[bool] = ContextVar("trusted_pickles", default=False)
+
+
+@contextlib.contextmanager
+def trusted_pickles(trusted: bool = True) -> Iterator[None]:
+    """Within the block, motion pickles are unpickled as they are (any object, any code) when ``trusted``."""
+    token = _TRUSTED.set(trusted)
+    try:
+        yield
+    finally:
+        _TRUSTED.reset(token)
+
+
+def load_pickle_file(path: Path) -> Any:
+    """The object pickled in the file ``path``: plain data only (:func:`load_data_pickle`), unless trusted."""
+    data = path.read_bytes()
+    return pickle.loads(data) if _TRUSTED.get() else load_data_pickle(data)
+
+
+def load_npy_object(path: Path) -> Any:
+    """The object an ``.npy`` file of dtype object holds (``np.save`` of a dict: the dict), read as plain data
+    unless trusted; a numeric ``.npy`` is read as an array."""
+    if _TRUSTED.get():
+        data = np.load(path, allow_pickle=True)
+    else:
+        with path.open("rb") as file:
+            version = np.lib.format.read_magic(file)
+            read_header = np.lib.format.read_array_header_1_0 if version[0] == 1 else (
+                np.lib.format.read_array_header_2_0)
+            _, _, dtype = read_header(file)
+            if dtype != np.dtype(object):
+                return np.load(path, allow_pickle=False)
+            data = load_data_pickle(file.read())  # np.save pickles an object array whole, after the header
+    return data.item() if isinstance(data, np.ndarray) and data.dtype == object and data.shape == () else data
+
+
 def read_pickled_motion(path: Path, load: Callable[[Path], Any], what: str, keys: tuple[str, ...]) -> dict[str, Any]:
-    """Load a pickled motion dict with ``load`` and check that it has ``keys``.
+    """Load a pickled motion dict with ``load`` (:func:`load_pickle_file`, :func:`load_npy_object`) and check that it
+    has ``keys``.
 
     Raises:
-        MotionFileError: for an empty, corrupt or truncated file, a pickle that is not a dict, or missing keys.
+        MotionFileError: for an empty, corrupt or truncated file, a pickle that holds more than plain data (and is
+            not trusted), a pickle that is not a dict, or missing keys.
     """
     if path.stat().st_size == 0:
         raise MotionFileError(path, "empty file")
     try:
         data = load(path)
-    except (pickle.UnpicklingError, EOFError, ValueError, OSError, AttributeError, ImportError) as error:
+    except RefusedPickle as refused:
+        raise MotionFileError(path, f"the pickle holds more than plain data ({refused}): unpickling it could run "
+                                    f"code. Import it with --trust-pickles (trust_pickles: true in a spec) only if "
+                                    f"you trust where it came from") from None
+    except (pickle.UnpicklingError, EOFError, ValueError, TypeError, IndexError, KeyError, OSError, AttributeError,
+            ImportError) as error:
         raise MotionFileError(path, f"not a readable {what} (truncated or corrupt?): {error}") from None
     if not isinstance(data, dict):
         shape = getattr(data, "shape", None)

@@ -23,16 +23,20 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from limmt.errors import LimmtError, UnknownChoiceError
 from limmt.formats.corpus import Corpus
+from limmt.formats.lock import WriterLock
 from limmt.formats.producer import config_hash
 from limmt.pipeline.lock import new_lock, read_lock, write_lock
 from limmt.pipeline.plan import STAGES, Run, Step, corpus_digest, plan_runs, run_directory
 from limmt.pipeline.steps import RUNNERS, Context, Progress, copy_outputs, outputs_intact
 from limmt.plugins import get_registry
 from limmt.plugins.registry import Registry
+
+if TYPE_CHECKING:
+    from limmt.pipeline.spec import Spec
 
 
 @dataclass(frozen=True)
@@ -191,7 +195,11 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
         from_stage: run this stage (or step, e.g. ``select.main``) and every step after it again.
         dry_run: decide what would run, run nothing, write nothing.
 
+    One apply runs in a run directory at a time: it holds the directory's writer lock (``<run dir>.lock`` beside it,
+    as a corpus store's), and a second is refused naming the holder.
+
     Raises:
+        CorpusLockedError: another apply is running in the run directory.
         SpecError: the spec has problems (all of them, located).
         LimmtError: a stage cannot run (missing inputs, bad files); finished steps are kept.
     """
@@ -206,6 +214,16 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
                                                                                           "export.", "track.")):
         raise UnknownChoiceError("stage", from_stage, STAGES)
     top = run_directory(spec, spec_path, run_dir)
+    if dry_run:
+        return _apply(spec, spec_path, text, top, registry, force, from_stage, dry_run, progress, hooks)
+    # One apply per run directory: a second would re-run the steps the first is running and rewrite its lock.
+    top.parent.mkdir(parents=True, exist_ok=True)
+    with WriterLock(top):
+        return _apply(spec, spec_path, text, top, registry, force, from_stage, dry_run, progress, hooks)
+
+
+def _apply(spec: Spec, spec_path: Path, text: str, top: Path, registry: Registry, force: bool, from_stage: str | None,
+           dry_run: bool, progress: Progress | None, hooks: OnStep) -> list[RunOutcome]:
     base, runs = plan_runs(spec, spec_path, top, registry)
     if from_stage is not None and not any(step.name == from_stage or step.stage == from_stage
                                           for r in [*([base] if base else []), *runs] for step in r.steps):

@@ -13,8 +13,11 @@ Functions and tasks must be picklable: a module-level function, or a ``functools
 from __future__ import annotations
 
 import concurrent.futures
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Sequence
 from types import TracebackType
@@ -68,7 +71,9 @@ class LocalExecutor(Executor):
     """A pool of worker processes on this machine.
 
     Workers are started with ``spawn``: forking a process that already runs Zarr's or a renderer's threads can
-    deadlock the child.
+    deadlock the child. On Linux each worker asks the kernel for SIGTERM when its parent dies, so a killed run
+    (SIGKILL, a closed terminal) leaves no workers behind holding its stdout, nor multiprocessing's resource tracker,
+    which exits when the last of them has.
     """
 
     name = "local"
@@ -76,7 +81,8 @@ class LocalExecutor(Executor):
     def __init__(self, workers: int | None = None) -> None:
         self._workers = workers or os.cpu_count() or 1
         self._pool = concurrent.futures.ProcessPoolExecutor(self._workers,
-                                                            mp_context=multiprocessing.get_context("spawn"))
+                                                            mp_context=multiprocessing.get_context("spawn"),
+                                                            initializer=_die_with_parent, initargs=(os.getpid(),))
 
     @property
     def workers(self) -> int:
@@ -93,6 +99,18 @@ class LocalExecutor(Executor):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+PR_SET_PDEATHSIG = 1
+"""prctl(2)'s option that has the kernel signal a process when its parent dies."""
+
+
+def _die_with_parent(parent: int) -> None:
+    """A pool worker's first act: SIGTERM when ``parent`` dies; exit at once if it already has."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:  # the parent died before the request was made
+        os._exit(1)
 
 
 class DaskExecutor(Executor):

@@ -73,6 +73,8 @@ class FilesSource(_Strict):
     source: str | None = Field(default=None, description="dataset label stored with each clip")
     split: str = Field(default="train", description="split label stored with each clip")
     strict: bool = Field(default=False, description="fail on the first unreadable file instead of skipping it")
+    trust_pickles: bool = Field(default=False, description="unpickle motion pickles (GMR pkl, PHUMA npy) whatever they "
+                                                           "hold; unpickling can run code")
     body_model: Path | None = Field(default=None, description="licensed SMPL-family model files for human sources' "
                                                               "exact shapes; default: the mean shape")
 
@@ -111,6 +113,14 @@ class Export(_Strict):
     @classmethod
     def _known_selection(cls, value: str | None, info: ValidationInfo) -> str | None:
         return _known_selections(value, info)
+
+    @field_validator("out")
+    @classmethod
+    def _inside_the_run(cls, value: Path | None) -> Path | None:
+        # Each run of a sweep writes its own exports: a path out of the run directory would be shared, or clobber.
+        if value is not None and (value.is_absolute() or ".." in value.parts):
+            raise _error(f"out {str(value)!r} must be a folder inside the run directory (relative, without '..')")
+        return value
 
 
 class SegmentTransform(_Strict):

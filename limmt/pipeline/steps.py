@@ -117,7 +117,8 @@ def _ingest(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
 
         report = import_files(source.paths, store, formats=ctx.registry.objects("formats"), robot=load_robot("g1"),
                               format_name=None if source.format == "auto" else source.format, source=source.source,
-                              split=source.split, strict=source.strict, body_model=source.body_model,
+                              split=source.split, strict=source.strict, trust_pickles=source.trust_pickles,
+                              body_model=source.body_model,
                               provenance={"command": "limmt apply"},
                               on_file=lambda path, done, total: ctx.tell(done, total, path.name))
         problems = [list(problem) for problem in report.failures]

@@ -18,6 +18,15 @@ Loc = tuple[Any, ...]
 Problem = tuple[int, int, str]
 """``(line, column, message)``, 1-based."""
 
+MAX_VALUES = 100_000
+"""The most values a document may expand to. A spec has hundreds; aliases of aliases (a "billion laughs" file) expand
+exponentially from a few hundred bytes, and are refused when they pass this, before they fill the memory."""
+
+
+class _TooLarge(Exception):
+    def __init__(self, node: yaml.Node) -> None:
+        self.node = node
+
 
 @dataclass
 class Document:
@@ -43,7 +52,8 @@ def _mark(mark: yaml.Mark) -> tuple[int, int]:
 def parse(text: str) -> Document:
     """Parse one YAML document (safe tags only), recording positions and collecting duplicate keys.
 
-    A syntax error gives a document with no data and a single problem at the parser's mark.
+    A syntax error gives a document with no data and a single problem at the parser's mark, as does a document that
+    expands to more than :data:`MAX_VALUES` values (at the node being expanded when it did).
     """
     doc = Document()
     loader = yaml.SafeLoader(text)
@@ -51,7 +61,11 @@ def parse(text: str) -> Document:
         root = loader.get_single_node()
         if root is not None:
             doc.keys[()] = doc.values[()] = _mark(root.start_mark)
-            doc.data = _build(loader, root, (), doc)
+            doc.data = _build(loader, root, (), doc, [MAX_VALUES])
+    except _TooLarge as error:
+        return Document(problems=[(*_mark(error.node.start_mark), f"the document expands to more than "
+                                                                  f"{MAX_VALUES:,} values (aliases of aliases?); "
+                                                                  f"refused")])
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         line, col = _mark(mark) if mark else (1, 1)
@@ -65,8 +79,11 @@ def parse(text: str) -> Document:
 _PLAIN = {yaml.MappingNode: "tag:yaml.org,2002:map", yaml.SequenceNode: "tag:yaml.org,2002:seq"}
 
 
-def _build(loader: yaml.SafeLoader, node: yaml.Node, path: Loc, doc: Document) -> Any:
+def _build(loader: yaml.SafeLoader, node: yaml.Node, path: Loc, doc: Document, budget: list[int]) -> Any:
     # Collections are built here, not by PyYAML's constructor, so their tags would pass unchecked otherwise.
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise _TooLarge(node)
     if type(node) in _PLAIN and node.tag != _PLAIN[type(node)]:
         doc.problems.append((*_mark(node.start_mark), f"unsupported tag {node.tag!r}"))
     if isinstance(node, yaml.MappingNode):
@@ -87,12 +104,12 @@ def _build(loader: yaml.SafeLoader, node: yaml.Node, path: Loc, doc: Document) -
                     own_keys.add(key)
                 doc.keys[path + (key,)] = where
                 doc.values[path + (key,)] = _mark(value_node.start_mark)
-                result[key] = _build(loader, value_node, path + (key,), doc)
+                result[key] = _build(loader, value_node, path + (key,), doc, budget)
         return result
     if isinstance(node, yaml.SequenceNode):
         items = []
         for index, item in enumerate(node.value):
             doc.keys[path + (index,)] = doc.values[path + (index,)] = _mark(item.start_mark)
-            items.append(_build(loader, item, path + (index,), doc))
+            items.append(_build(loader, item, path + (index,), doc, budget))
         return items
     return loader.construct_object(node, deep=True)

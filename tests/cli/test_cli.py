@@ -178,9 +178,13 @@ def test_score_with_a_config_file(tmp_path):
     store = synthetic_store(tmp_path, clips=10)
     config = tmp_path / "score.yaml"
     config.write_text("score:\n  type: physics\n  threshold: 101\n")
+    refused = run("score", store, "--config", config)
+    assert refused.exit_code == 2 and "score.threshold: Input should be less than or equal to 100" in refused.stderr
+    config.write_text("score:\n  type: physics\n  threshold: 100\n")
     summary = json.loads(run("score", store, "--config", config, "--json", "--workers", 1).stdout)
     counts = summary["counts"]
-    assert counts["kept"] == 0 and counts["below_threshold"] == 10 - counts["invalid"]
+    assert summary["threshold"] == 100 and counts["kept"] + counts["below_threshold"] + counts["invalid"] == 10
+    assert counts["below_threshold"] > 0  # a clip at 100 has not one artifact, which synthetic motion never lacks
     config.write_text("score:\n  type: physics\n  terms:\n    floating: {windw_s: 1}\n")
     result = run("score", store, "--config", config)
     assert result.exit_code == 2

@@ -327,6 +327,21 @@ def test_kinds_are_not_mixed(tmp_path, registry):
     assert Corpus.open(tmp_path / "r.zarr").n_clips == Corpus.open(tmp_path / "h.zarr").n_clips == 1
 
 
+
+def test_a_stray_file_of_the_other_kind_fails_alone(tmp_path, registry):
+    folder = tmp_path / "robot"
+    folder.mkdir()
+    for seed in range(2):
+        registry.get("formats", "unitree_csv").obj.write(make_clip(frames=30, seed=seed), folder / f"m{seed}.csv",
+                                                         load_robot())
+    (folder / "stray.toyh").write_text("1\n")
+    report = _import([folder], tmp_path / "r.zarr", registry)
+    assert report.clips_added == 2 and [Path(f).name for f, _ in report.failures] == ["stray.toyh"]
+    assert "holds human motion (toy_human) among robot motion" in report.failures[0][1]
+    with pytest.raises(LimmtError, match="stray.toyh: holds human motion"):
+        _import([folder], tmp_path / "s.zarr", registry, strict=True)
+
+
 def test_cli_import_info_ls_and_validate_of_a_human_store(tmp_path, registry):
     def run(*args):
         return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)

@@ -75,3 +75,22 @@ def test_strict_stops_and_keeps_nothing_of_the_run(tmp_path):
 def test_nothing_readable_creates_no_store(tmp_path):
     report = _import([tmp_path / "missing"], tmp_path / "x.zarr")
     assert report.files == 0 and report.failures and not (tmp_path / "x.zarr").exists()
+
+
+def test_a_file_whose_name_is_not_utf8_fails_alone(tmp_path):
+    import os
+    from pathlib import Path
+
+    from limmt.formats.unitree_csv import UnitreeCsv
+    from limmt.plugins import get_registry
+
+    robot = load_robot()
+    folder = tmp_path / "motions"
+    folder.mkdir()
+    UnitreeCsv().write(make_clip(frames=20, seed=1), folder / "good.csv", robot)
+    UnitreeCsv().write(make_clip(frames=20, seed=2), Path(os.fsdecode(os.fsencode(folder) + b"/bad\xff.csv")), robot)
+    report = import_files([folder], tmp_path / "c.zarr", formats=get_registry().objects("formats"), robot=robot)
+    assert report.clips_added == 1 and len(report.failures) == 1
+    shown, reason = report.failures[0]
+    assert shown.endswith("bad\ufffd.csv") and "not valid UTF-8" in reason
+    shown.encode("utf-8")  # prints and serialises

@@ -16,7 +16,7 @@ from limmt.pipeline.lock import read_lock
 
 SPEC = """\
     corpus:
-      source: {type: synthetic, clips: 30, seed: 2}
+      source: {type: synthetic, clips: 20, seed: 2}
     executor: {type: local, workers: 1}
     split: {test: 0.3, by: clip, seed: 1}
     score: {type: physics}
@@ -45,7 +45,7 @@ def test_the_split_is_held_out_of_training_and_selection_and_is_what_track_evalu
     assert list(steps) == ["ingest", "split", "score", "embed", "select.gqs", "track.gqs"]
     corpus = Corpus.open(run.store)
     split, keep = corpus.clip_column("split"), corpus.read_column("scores/physics/keep")
-    assert (split == "test").sum() == 9
+    assert (split == "test").sum() == 6
     embedding = {info.path: info for info in corpus.columns()}["embeddings/stats"]
     assert embedding.producer["config"]["trained_on"] == int((keep & (split == "train")).sum())
     assert (split[corpus.read_selection("gqs")] == "train").all()
@@ -91,7 +91,7 @@ def test_a_mirror_transform_then_a_split_keeps_each_clip_with_its_mirror(workdir
     [run] = apply(write(workdir, text))
     assert run.store == Path("runs/spec/mirrored.zarr")
     corpus = Corpus.open(run.store)
-    assert corpus.n_clips == 60 and corpus.clip_column("mirrored").sum() == 30
+    assert corpus.n_clips == 40 and corpus.clip_column("mirrored").sum() == 20
     split, parent = corpus.clip_column("split"), corpus.clip_column("parent")
     assert all(len(set(split[parent == p].tolist())) == 1 for p in set(parent.tolist()))
     assert 0.2 <= (split == "test").mean() <= 0.4

@@ -69,7 +69,7 @@ class PhysicsConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    threshold: float = Field(90.0, description="keep clips with S_phy at or above this")
+    threshold: float = Field(90.0, le=100, description="keep clips with S_phy at or above this (S_phy is at most 100)")
     min_duration_s: float = Field(0.5, ge=0, description="s: shorter clips are invalid")
     velocity_margin: float = Field(0.05, ge=0, description="rad/s: a larger velocity violation makes a clip invalid")
     windows: WindowConfig = Field(default_factory=WindowConfig, description="sliding windows, scored as clips of "
