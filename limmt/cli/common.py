@@ -41,7 +41,8 @@ class ListingGroup(click.Group):
 
 
 class LimmtGroup(ListingGroup):
-    """The root group: turns a ``LimmtError`` into a message and exit code 2 unless ``--debug`` is given, and adds
+    """The root group: turns a ``LimmtError`` into a message and exit code 2 unless ``--debug`` is given, Ctrl-C into
+    a message and exit code 130 (commands that can say more, score and apply, say it first), and adds
     the plugins' commands (their ``register_commands`` hook) the first time a command is looked up or listed.
 
     Loading the plugins imports every built-in component (MuJoCo among them), so it waits until a command needs
@@ -60,6 +61,11 @@ class LimmtGroup(ListingGroup):
             # A spec error is already one located line per problem.
             click.echo(str(error) if isinstance(error, SpecError) else f"Error: {error}", err=True)
             ctx.exit(2)
+        except KeyboardInterrupt:
+            # Every write is a commit, so what was committed before Ctrl-C is whole; 130 as the shell's own.
+            click.echo("Interrupted: what was already written is kept; run the same command again to go on.",
+                       err=True)
+            ctx.exit(130)
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         self._add_plugin_commands()

@@ -525,3 +525,16 @@ def test_select_among_all_clips_of_an_unscored_store_with_an_exclusion_list(tmp_
     assert Corpus.open(store).read_selection("full").tolist() == list(range(2, 12))
     assert "run `limmt score" in run("select", store, "--sampler", "random", "--candidates", "valid").stderr
     assert run("select", store, "--candidates", "raw").exit_code == 2
+
+
+def test_ctrl_c_exits_130_with_a_line_in_every_command(tmp_path, monkeypatch):
+    from limmt.formats import importer
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(importer, "import_files", interrupted)
+    result = run("corpus", "import", tmp_path, "--out", tmp_path / "c.zarr")
+    assert result.exit_code == 130 and "Aborted" not in result.output
+    assert result.stderr.strip() == ("Interrupted: what was already written is kept; run the same command again to "
+                                     "go on.")
