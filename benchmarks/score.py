@@ -125,9 +125,7 @@ def profile(scorer: PhysicsScorer, clips: list[Clip]) -> tuple[dict[str, float],
             term(replay, robot)
             parts[f"term {term.name}"] += perf() - t0
         t0 = perf()
-        for term in scorer.terms:
-            term.windows(replay, robot, scorer.window_starts(replay.length, replay.fps),
-                         min(round(scorer.config.windows.length_s * replay.fps), replay.length))
+        scorer.replay_windows(replay)
         parts["windows, every term"] += perf() - t0
     t0 = perf()
     for clip in clips:

@@ -180,24 +180,25 @@ class PhysicsScorer(Scorer):
         losses = {term.name: term.weight * values[term.name] for term in self.terms}
         return values, losses, 100.0 - sum(losses.values())
 
-    def _weigh_windows(self, replay: Replay) -> ClipWindows:
-        """``replay``'s windows: their first frames, length, every term's values and S_phy."""
+    def replay_windows(self, replay: Replay) -> ClipWindows:
+        """The windows of an already replayed clip: their first frames, length, every term's values and S_phy."""
         starts = self.window_starts(replay.length, replay.fps)
-        length = min(self._window_frames(replay.fps), replay.length)
+        length = min(self.window_frames(replay.fps), replay.length)
         values = {term.name: term.windows(replay, self.robot, starts, length) for term in self.terms}
         return ClipWindows(starts, length, values, 100.0 - sum(term.weight * values[term.name] for term in self.terms))
 
     def windows(self, clip: Clip) -> ClipWindows:
         """The clip's windows (replayed here): first frames, length, every term's values and S_phy."""
-        return self._weigh_windows(self.replayer.replay(clip.qpos, clip.fps))
+        return self.replay_windows(self.replayer.replay(clip.qpos, clip.fps))
 
-    def _window_frames(self, fps: float) -> int:
+    def window_frames(self, fps: float) -> int:
+        """Frames in a window at ``fps`` (at least one)."""
         return max(1, round(self.config.windows.length_s * fps))
 
     def window_starts(self, frames: int, fps: float) -> np.ndarray:
         """The first frame of each window over a clip of ``frames`` at ``fps``: every stride, the last one flush with
         the clip's end so that every frame is in a window; one window, the clip, when it is shorter than a window."""
-        length = self._window_frames(fps)
+        length = self.window_frames(fps)
         if frames <= length:
             return np.zeros(1, dtype=np.int64)
         starts = np.arange(0, frames - length + 1, max(1, round(self.config.windows.stride_s * fps)))
@@ -207,7 +208,7 @@ class PhysicsScorer(Scorer):
         config = self.config
         replay = self.replayer.replay(clip.qpos, clip.fps)
         values, losses, s_phy = self._weigh(replay)
-        windows = self._weigh_windows(replay)
+        windows = self.replay_windows(replay)
         worst = int(np.argmin(windows.s_phy))
         worst_s_phy, worst_start = float(windows.s_phy[worst]), int(windows.starts[worst])
         worst_values = {name: float(value[worst]) for name, value in windows.values.items()}

@@ -42,7 +42,7 @@ def trim_corpus(corpus: Corpus, path: str | Path, scorer: PhysicsScorer | None =
     pieces = []
     for index, clip in enumerate(corpus.iter_clips()):
         windows = scorer.windows(clip)
-        least = min_frames if min_frames is not None else max(1, round(scorer.config.windows.length_s * clip.fps))
+        least = min_frames if min_frames is not None else scorer.window_frames(clip.fps)
         pieces += [Segment(index, a, b) for a, b in good_stretches(clip.length, windows.starts, windows.s_phy,
                                                                    windows.length, scorer.config.threshold, least)]
         if on_clip is not None:
