@@ -7,7 +7,8 @@ The corpus is synthetic but plausible G1 motion, generated with numpy in batches
 every joint is a sum of sinusoids inside its position range, the root walks at about 0.75 m height and turns about
 the vertical. Only the public API is timed. Sequential reads are compared with ``np.load`` of one raw ``.npy`` of
 the same bytes in the same run; both are read once through the page cache first, and the best of ``--repeats``
-passes of each counts.
+passes of each counts. The checksums' cost is the same reads of the same clips written without them (as corpus format
+1.1 wrote them).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy as np
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
 from limmt.robot.spec import ROOT_DIM, RobotSpec, load_robot
+from limmt.testing import legacy_layout
 
 perf = time.perf_counter
 MB = 1e6
@@ -136,6 +138,22 @@ def row(name: str, value: str, goal: str = "", met: bool | None = None) -> None:
     print(f"  {name:<44} {value:>22}   {goal}{verdict}", flush=True)
 
 
+def write(store: Path, robot: RobotSpec, synth: Synthetic) -> float:
+    """Write ``synth`` to a new store through the public writer; the seconds it took, generating the motion not
+    counted."""
+    generating = 0.0
+    t0 = perf()
+    corpus = Corpus.create(store, robot)
+    with corpus.writer() as writer:
+        for b in range(synth.n_batches):
+            g0 = perf()
+            batch = synth.batch(b)
+            generating += perf() - g0
+            for clip in synth.clips(batch):
+                writer.append(clip)
+    return perf() - t0 - generating
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clips", type=int, default=100_000)
@@ -156,18 +174,7 @@ def main() -> None:
     print(f"{args.clips} clips x {args.frames} frames = {frames:,} frames, {raw_mb:.0f} MB of qpos; "
           f"{os.cpu_count()} CPUs; store {store}")
     try:
-        # Write, through the public writer; generating the motion is not counted.
-        generating = 0.0
-        t0 = perf()
-        corpus = Corpus.create(store, robot)
-        with corpus.writer() as writer:
-            for b in range(synth.n_batches):
-                g0 = perf()
-                batch = synth.batch(b)
-                generating += perf() - g0
-                for clip in synth.clips(batch):
-                    writer.append(clip)
-        write_s = perf() - t0 - generating
+        write_s = write(store, robot, synth)
         files = store_files(store)
         row("write (create + append + close)", f"{write_s:.1f} s", f"{raw_mb / write_s:.0f} MB/s of qpos")
         row("files in the store", f"{len(files)}",
@@ -209,8 +216,8 @@ def main() -> None:
         del baseline
         read_through([*files, npy])
 
-        def sequential() -> None:
-            assert sum(c.length for c in Corpus.open(store).iter_clips()) == frames
+        def sequential(path: Path = store) -> None:
+            assert sum(c.length for c in Corpus.open(path).iter_clips()) == frames
 
         zarr_s = best_of(args.repeats, sequential)
         npy_s = best_of(args.repeats, lambda: np.load(npy))
@@ -219,6 +226,26 @@ def main() -> None:
         row("sequential frames[:] (Zarr's own bulk read)", f"{raw_mb / bulk_s:.0f} MB/s", f"({bulk_s:.1f} s)")
         row("sequential np.load of one .npy", f"{raw_mb / npy_s:.0f} MB/s", f"({npy_s:.1f} s)")
         row("sequential ratio store / .npy", f"{npy_s / zarr_s:.2f}", "goal >= 0.5", npy_s / zarr_s >= 0.5)
+
+        # Checksums: the same clips written as corpus format 1.1 wrote them (no checksums), read the same way. The
+        # stores are read in turn, alternately, so that neither gains from the machine warming up.
+        unchecked = workdir / "unchecked.zarr"
+        with legacy_layout():
+            write(unchecked, robot, synth)
+        read_through(store_files(unchecked))
+        checked_s, unchecked_s = [], []
+        for _ in range(args.repeats + 1):
+            checked_s.append(best_of(1, sequential))
+            unchecked_s.append(best_of(1, lambda: sequential(unchecked)))
+        cost = min(checked_s) / min(unchecked_s) - 1
+        row("sequential iter_clips without checksums", f"{raw_mb / min(unchecked_s):.0f} MB/s",
+            f"({min(unchecked_s):.1f} s)")
+        row("checksums' cost on sequential reads", f"{cost:+.1%}", "goal <= 10 %", cost <= 0.10)
+        one = Corpus.open(unchecked)
+        one.read_clip(int(picks[0]))
+        unchecked_ms = statistics.median([best_of(1, lambda i=int(i): one.read_clip(i)) for i in picks[1:]]) * 1e3
+        row("random read_clip without checksums, median", f"{unchecked_ms:.2f} ms",
+            f"checksums' cost {median_ms / unchecked_ms - 1:+.1%}")
     finally:
         if args.out is None:
             shutil.rmtree(workdir)

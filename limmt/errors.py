@@ -2,12 +2,42 @@
 
 Every message names the thing at fault (a file, a store, a plugin, a spec key) and, where there is a closed set of
 valid choices, lists them. The CLI prints a ``LimmtError`` as one line and exits with code 2.
+
+Two failures that are not limmt's own also reach the user as one line: Ctrl-C (:data:`INTERRUPTED`) and a file system
+that refuses writes (:data:`WRITES_REFUSED`, named by :func:`writing_to`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import contextlib
+import errno
+from collections.abc import Iterable, Iterator
 from pathlib import Path
+
+INTERRUPTED = "Interrupted: what was already written is kept; run the same command again to go on."
+"""What Ctrl-C prints before exit code 130, at start-up (``limmt.__main__``) as in any command (the root group)."""
+
+WRITES_REFUSED: dict[int, str] = {
+    errno.ENOSPC: "free some space and run the same command again",
+    errno.EDQUOT: "free some space (or raise the quota) and run the same command again",
+    errno.EROFS: "write to another file system",
+}
+"""The ``errno`` values of a file system that refuses every write (full, over quota, read-only), each with what the
+user can do. Not one file's fault, so an import stops at the first instead of failing each file the same way."""
+
+
+@contextlib.contextmanager
+def writing_to(path: str | Path) -> Iterator[None]:
+    """Within the block, an ``OSError`` that names no file is raised again naming ``path``, what the block writes.
+
+    A failed ``write()``, which is how a full disk shows, names no file (only a failed ``open()`` does), and the user
+    needs to know which disk to free."""
+    try:
+        yield
+    except OSError as error:
+        if error.filename is not None or error.errno is None:
+            raise
+        raise OSError(error.errno, error.strerror, str(path)) from error
 
 
 class LimmtError(Exception):
@@ -40,9 +70,26 @@ class MotionFileError(LimmtError):
         self.reason = reason
         super().__init__(f"{path}: {reason}")
 
+    def __reduce__(self) -> tuple[type[MotionFileError], tuple[Path, str]]:
+        return type(self), (self.path, self.reason)  # so that it crosses from a pool worker whole
+
 
 class CorpusError(LimmtError):
     """A corpus store that is missing, malformed or used the wrong way."""
+
+
+class CorpusDamageError(CorpusError):
+    """A store whose files no longer hold what was committed: a file missing, a checksum failing, bytes that do not
+    decode. ``problem`` names the file, relative to the store."""
+
+    def __init__(self, store: str | Path, problem: str) -> None:
+        self.store = Path(store)
+        self.problem = problem
+        super().__init__(f"{store}: {problem}; the store is damaged (`limmt corpus validate {store}` lists what is "
+                         f"wrong)")
+
+    def __reduce__(self) -> tuple[type[CorpusDamageError], tuple[Path, str]]:
+        return type(self), (self.store, self.problem)  # so that it crosses from a pool worker whole
 
 
 class CorpusVersionError(CorpusError):

@@ -9,6 +9,9 @@ Fixtures:
 
 The command line: ``invoke(["corpus", "info", store, "--json"])`` runs ``limmt`` in the test's process.
 
+Older stores: inside ``with legacy_layout():`` new stores are laid out as corpus format 1.1 wrote them (no
+checksums), for a plugin that must read those too.
+
 Human motion: ``make_human_motion`` (a smooth clip on a human skeleton), ``write_bvh`` (a clip as a LaFAN1-style
 BVH file) and ``write_body_model`` (a stand-in SMPL-family model file for ``--body-model``).
 """
@@ -16,6 +19,7 @@ BVH file) and ``write_body_model`` (a stand-in SMPL-family model file for ``--bo
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +27,7 @@ import numpy as np
 import pytest
 
 from limmt import quaternion
+from limmt.formats import layout
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
 from limmt.human.fk import forward_kinematics, rest_positions, to_local
@@ -142,6 +147,18 @@ def write_body_model(path: Path, rest_joints: np.ndarray, parents: np.ndarray, s
     kintree = np.stack([np.where(parents < 0, 2**32 - 1, parents), np.arange(count)]).astype(np.uint32)
     np.savez(path, v_template=rest_joints, shapedirs=shapedirs, J_regressor=np.eye(count), kintree_table=kintree,
              f=np.zeros((0, 3), dtype=np.uint32))
+
+
+@contextmanager
+def legacy_layout() -> Iterator[None]:
+    """Inside, new stores are laid out as corpus format 1.1 wrote them: no checksums, and chunks of fill values only
+    not stored."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(layout, "NUMBER_CODECS", (layout.CODEC,))
+        patch.setattr(layout, "STRING_CODECS", ())
+        patch.setattr(layout, "WRITE_CONFIG", {"write_empty_chunks": False})
+        patch.setattr(layout, "FORMAT_VERSION", "1.1")
+        yield
 
 
 def invoke(args: Sequence[str]) -> Any:

@@ -26,4 +26,4 @@ def test_the_wheel_ships_robots_and_the_entry_points(tmp_path):
     names = wheel.namelist()
     assert "limmt/robots/g1/robot.yaml" in names and "limmt/robots/__init__.py" in names
     text = wheel.read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
-    assert "limmt = limmt.cli:main" in text and "limmt = limmt.testing" in text
+    assert "limmt = limmt.__main__:main" in text and "limmt = limmt.testing" in text

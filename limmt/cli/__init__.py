@@ -1,5 +1,6 @@
 """The ``limmt`` command line. Data goes to stdout (a table, or JSON with ``--json``); progress and messages go to
-stderr. A user error exits with code 2 and a short message; ``--debug`` shows the traceback instead.
+stderr. A user error exits with code 2 and a short message, a write the file system refuses (disk full) with code 1
+and a line naming the file, Ctrl-C with code 130; ``--debug`` shows the traceback instead.
 
 This module is the root group and its wiring: each command group lives in a module of its own (``corpus``,
 ``score``, ``select``, ...) as a thin layer over the API, and what they share is in :mod:`limmt.cli.common`.

@@ -7,6 +7,7 @@ imports what it runs (torch, MuJoCo, matplotlib, zarr) when it runs, so ``limmt 
 
 from __future__ import annotations
 
+import errno
 import json
 import sys
 from collections.abc import Callable
@@ -16,7 +17,7 @@ import click
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn
 
-from limmt.errors import LimmtError, SpecError
+from limmt.errors import INTERRUPTED, WRITES_REFUSED, LimmtError, SpecError
 from limmt.plugins import get_plugin_manager
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -41,8 +42,10 @@ class ListingGroup(click.Group):
 
 
 class LimmtGroup(ListingGroup):
-    """The root group: turns a ``LimmtError`` into a message and exit code 2 unless ``--debug`` is given, Ctrl-C into
-    a message and exit code 130 (commands that can say more, score and apply, say it first), and adds
+    """The root group: turns a ``LimmtError`` into a message and exit code 2 unless ``--debug`` is given, a file
+    system that refuses a write (disk full, over quota, read-only) or a file it may not open (permission) into a
+    message naming the file and exit code 1 (not 2: the command as typed is right, the file system refused it),
+    Ctrl-C into a message and exit code 130 (commands that can say more, score and apply, say it first), and adds
     the plugins' commands (their ``register_commands`` hook) the first time a command is looked up or listed.
 
     Loading the plugins imports every built-in component (MuJoCo among them), so it waits until a command needs
@@ -61,10 +64,15 @@ class LimmtGroup(ListingGroup):
             # A spec error is already one located line per problem.
             click.echo(str(error) if isinstance(error, SpecError) else f"Error: {error}", err=True)
             ctx.exit(2)
+        except OSError as error:
+            message = os_failure(error)
+            if message is None or ctx.params.get("debug"):
+                raise  # any other OSError is a bug to report, with its traceback
+            click.echo(message, err=True)
+            ctx.exit(1)
         except KeyboardInterrupt:
             # Every write is a commit, so what was committed before Ctrl-C is whole; 130 as the shell's own.
-            click.echo("Interrupted: what was already written is kept; run the same command again to go on.",
-                       err=True)
+            click.echo(INTERRUPTED, err=True)
             ctx.exit(130)
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
@@ -86,6 +94,20 @@ class LimmtGroup(ListingGroup):
                 impl.function(cli=self)
             except Exception as error:  # a plugin's broken command must not take the CLI down
                 pm.fail(impl.plugin_name, package, version, error)
+
+
+def os_failure(error: OSError) -> str | None:
+    """The one line for an ``OSError`` a user can act on, naming the file (``filename``, which
+    :func:`limmt.errors.writing_to` supplies where the system gave none): a write refused whatever the file
+    (:data:`~limmt.errors.WRITES_REFUSED`), or a file this user may not open. None for any other."""
+    where = "a file the system did not name" if error.filename is None else str(error.filename)
+    if error.errno in WRITES_REFUSED:
+        # Stores and exports only ever commit whole steps, so the failed write took nothing that was there.
+        return (f"Error: cannot write {where}: {error.strerror}; what was written before is kept: "
+                f"{WRITES_REFUSED[error.errno]}")
+    if error.errno in (errno.EACCES, errno.EPERM):
+        return f"Error: {where}: {error.strerror}; change its permissions or choose another path"
+    return None
 
 
 def json_option(f: F) -> F:

@@ -1,5 +1,5 @@
 """``limmt corpus``: create, inspect and check corpus stores (import, synth, split, segment, subset, merge, trim,
-mirror, info, ls, validate, show, export)."""
+mirror, info, ls, validate, upgrade, show, export)."""
 
 from __future__ import annotations
 
@@ -356,20 +356,50 @@ def corpus_ls(store: Path, limit: int | None, json_: bool) -> None:
 def corpus_validate(store: Path, json_: bool) -> None:
     """Check a store: clip table against frames, finite values, unit quaternions, joint count (a robot's, or a human
     skeleton's). Exit 1 on problems."""
-    from limmt.formats.validate import validate_corpus
+    from limmt.formats.validate import unchecksummed_arrays, validate_corpus
 
     opened = _open(store)
     problems = validate_corpus(opened)
+    unchecksummed = unchecksummed_arrays(opened)
     if json_:
-        print_json({"store": str(store), "ok": not problems, "problems": problems})
+        print_json({"store": str(store), "ok": not problems, "problems": problems, "unchecksummed": unchecksummed})
     elif problems:
         err.print(f"{store}: {len(problems)} problems", highlight=False)
         for problem in problems:
             click.echo(f"  {problem}")
     else:
         err.print(f"{store}: sound ({opened.n_clips} clips, {opened.n_frames} frames)", highlight=False)
+    if unchecksummed and not json_:
+        err.print(f"{store}: {len(unchecksummed)} arrays carry no checksums (written before corpus format 1.2), so "
+                  f"damage to them can go unseen: {', '.join(unchecksummed[:5])}"
+                  f"{', ...' if len(unchecksummed) > 5 else ''}; `limmt corpus upgrade {store}` adds them",
+                  highlight=False)
     if problems:
         sys.exit(1)
+
+
+@corpus.command("upgrade")
+@click.argument("store", type=click.Path(path_type=Path))
+@json_option
+def corpus_upgrade(store: Path, json_: bool) -> None:
+    """Give every array of STORE that lacks them crc32c checksums (stores written before corpus format 1.2), so that
+    damage is reported on read instead of read as data. Safe to interrupt: each array is swapped in whole, and a
+    second run finishes the work. Run it while nothing else reads the store."""
+    from limmt.formats.upgrade import upgrade_store
+
+    with progress_bar("[bold]Upgrading", TextColumn("{task.fields[array]}")) as progress:
+        task = progress.add_task("", total=None, array="")
+        done = upgrade_store(store, on_array=lambda name, finished, total: progress.update(
+            task, completed=finished, total=total, array=name))
+    if json_:
+        print_json({"store": str(store), "upgraded": done.upgraded, "shared": done.shared,
+                    "format_version": done.format_version})
+        return
+    err.print(f"{store}: checksums added to {len(done.upgraded)} arrays; corpus format {done.format_version}"
+              if done.upgraded else f"{store}: every array of its own already carries checksums", highlight=False)
+    if done.shared:
+        err.print(f"{store}: its frames are shared with the store it was made from ({', '.join(done.shared)}); "
+                  f"upgrade that store to check them", highlight=False)
 
 
 @corpus.command("show")

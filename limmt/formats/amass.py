@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from limmt.errors import MotionFileError
+from limmt.formats.base import npz_names
 from limmt.human.body_model import BodyModels
 from limmt.human.motion import HumanMotion
 from limmt.human.skeletons import (
@@ -71,12 +72,16 @@ def split_of_path(path: Path) -> str:
 def is_amass_npz(path: Path) -> bool:
     """Whether ``path`` is an npz archive with AMASS's motion arrays: ``trans`` and ``poses`` or ``pose_body``
     (AMASS's per-subject ``shape.npz`` files hold betas only and are not)."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            names = set(archive.namelist())
-    except (zipfile.BadZipFile, OSError):
-        return False
-    return "trans.npy" in names and bool(names & {"poses.npy", "pose_body.npy"})
+    names = npz_names(path) or set()
+    return "trans" in names and bool(names & {"poses", "pose_body"})
+
+
+def missing_amass_arrays(names: set[str]) -> list[str]:
+    """The arrays an AMASS motion needs that an npz of arrays ``names`` lacks, each with its alternatives."""
+    needs = {"trans": "trans" in names,
+             "poses (or root_orient and pose_body)": "poses" in names or {"root_orient", "pose_body"} <= names,
+             "mocap_framerate (or mocap_frame_rate)": bool(names & {"mocap_framerate", "mocap_frame_rate"})}
+    return [need for need, met in needs.items() if not met]
 
 
 def find_amass_files(root: str | Path) -> list[AmassFile]:

@@ -32,7 +32,7 @@ import zarr
 
 from limmt.errors import CorpusError
 from limmt.formats.corpus import Corpus
-from limmt.formats.layout import FRAME_ARRAYS, clip_columns, create_column, create_store
+from limmt.formats.layout import FRAME_ARRAYS, clip_columns, create_column, create_store, for_writing
 from limmt.formats.lock import WriterLock
 from limmt.formats.metadata import ColumnInfo, add_to_stats, empty_stats, new_store_id, read_root_attrs
 from limmt.formats.producer import Producer
@@ -117,7 +117,7 @@ def write_clips(path: Path, parts: Sequence[Part], *, provenance: list[dict[str,
                             mirror_of=template.attrs["mirror_of"] if mirrored else None)
         rows["start"] = np.cumsum(lengths) - lengths
         n_frames = int(lengths.sum())
-        _copy_frames(parts, root[FRAME_ARRAYS[template.kind]], n_frames, total, on_clip)
+        _copy_frames(parts, for_writing(root[FRAME_ARRAYS[template.kind]]), n_frames, total, on_clip)
     for name, (dtype, row) in clip_columns(template.kind, segments=shares_frames(template),
                                            mirrored=mirrored).items():
         create_column(root, f"clips/{name}", (total, *row), dtype, overwrite=True)[...] = np.asarray(rows[name],

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import zipfile
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -74,6 +75,12 @@ class MotionFormat(ABC):
     def sniff(self, path: Path) -> bool:
         """Whether ``path`` looks like this format; called only for files with one of ``suffixes``."""
         return True
+
+    def missing_keys(self, path: Path) -> list[str] | None:
+        """The keys of this format (npz arrays, dict fields) that ``path``, a file :meth:`sniff` refused, lacks, so
+        that a file no format reads is told the closest format and what it lacks. None (the default) where the
+        format cannot tell, or ``path`` is not even its kind of container."""
+        return None
 
     @abstractmethod
     def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
@@ -170,3 +177,13 @@ def clip_from_file(path: Path, robot: RobotSpec, **parts: Any) -> Clip:
         return robot_clip(robot, name=path.stem, file=str(path), **parts)
     except (ValueError, TypeError, LimmtError) as error:
         raise MotionFileError(path, str(error)) from None
+
+
+def npz_names(path: Path) -> set[str] | None:
+    """The names of the arrays in the npz archive ``path``, read from its directory without loading any; None for a
+    file that is no zip archive."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return {name.removesuffix(".npy") for name in archive.namelist()}
+    except (zipfile.BadZipFile, OSError):
+        return None

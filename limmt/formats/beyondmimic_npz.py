@@ -17,12 +17,14 @@ import numpy as np
 from pydantic import Field
 
 from limmt.errors import MotionFileError
-from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file
+from limmt.formats.base import MotionFormat, WriteOptions, clip_from_file, npz_names
 from limmt.formats.clip import Clip
 from limmt.robot.spec import ROOT_DIM, RobotSpec
 
 DEFAULT_FPS = 50.0
 WORLD_BODY = "world"
+REQUIRED = ("joint_pos", "fps")
+"""The arrays every file of either layout holds."""
 
 
 class NpzWriteOptions(WriteOptions):
@@ -44,11 +46,11 @@ class BeyondMimicNpz(MotionFormat):
     quaternion_order = "wxyz"
 
     def sniff(self, path: Path) -> bool:
-        try:
-            with zipfile.ZipFile(path) as archive:
-                return "joint_pos.npy" in archive.namelist()
-        except (zipfile.BadZipFile, OSError):
-            return False
+        return "joint_pos" in (npz_names(path) or ())
+
+    def missing_keys(self, path: Path) -> list[str] | None:
+        names = npz_names(path)
+        return None if names is None else [key for key in REQUIRED if key not in names]
 
     def read(self, path: Path, robot: RobotSpec) -> list[Clip]:
         """The clip of a file of either layout. A joints-only ``joint_pos`` needs ``joint_names`` and ``body_names``:
@@ -62,7 +64,7 @@ class BeyondMimicNpz(MotionFormat):
                 arrays = {key: data[key] for key in data.files}
         except (zipfile.BadZipFile, EOFError, ValueError, OSError) as error:
             raise MotionFileError(path, f"not a readable npz archive (truncated or corrupt?): {error}") from None
-        for key in ("joint_pos", "fps"):
+        for key in REQUIRED:
             if key not in arrays:
                 raise MotionFileError(path, f"no {key!r} array; found {sorted(arrays)}")
         joint_pos = arrays["joint_pos"]

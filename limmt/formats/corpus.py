@@ -1,7 +1,7 @@
 """The limmt corpus: one Zarr v3 store per corpus, every clip's frames back to back.
 
 A store holds one kind of motion: ``robot`` clips (MuJoCo qpos of one robot), or ``human`` motion before
-retargeting (global joint poses on one named skeleton, as the human readers give it). Layout (format 1.1)::
+retargeting (global joint poses on one named skeleton, as the human readers give it). Layout (format 1.2)::
 
     zarr.json              attrs: format, format_version, kind, store_id, n_clips, n_frames, stats {duration_s, fps,
                            sources}, columns {path: ...}, selections {name: ...}, provenance [...], and
@@ -10,7 +10,8 @@ retargeting (global joint poses on one named skeleton, as the human readers give
     frames/qpos            robot: (F, 7 + ndof) float32: root x,y,z (m), root quaternion w,x,y,z, joint angles (rad)
     frames/joints          human: (F, 7·J) float32: per joint, in skeleton order, its global position x,y,z (m, z up)
                            then its global orientation w,x,y,z
-                           (either one chunked along frames only, sharded, Blosc-LZ4 with byte shuffle)
+                           (either one chunked along frames only, sharded, Blosc-LZ4 with byte shuffle; every
+                           chunk of every array ends in a crc32c checksum, and every chunk is stored)
     clips/<column>         (N,) one row per clip: clip_id, name, source, split, file, fps, start, length,
                            missing_joints ("" in a human store)
     clips/height           human: (N,) float64 the subject's standing height, m; NaN when unknown
@@ -49,6 +50,7 @@ import numpy as np
 import zarr
 
 from limmt.errors import CorpusError, LimmtError
+from limmt.formats.integrity import open_array
 from limmt.formats.layout import (
     BETAS,
     CLIP_CHUNK,
@@ -62,6 +64,7 @@ from limmt.formats.layout import (
     clip_columns,
     create_column,
     create_store,
+    for_writing,
     skeleton_problems,
 )
 from limmt.formats.lock import WriterLock
@@ -111,8 +114,8 @@ class Corpus(CorpusWriting):
         self._root = root
         self._attrs: dict[str, Any] = dict(root.attrs)
         # Held, not looked up per read: each lookup re-reads the array's metadata from the store.
-        self._frames: zarr.Array = root[FRAME_ARRAYS[self.kind]]
-        self._reader = frame_reader(self._frames)
+        self._frames: zarr.Array = for_writing(open_array(root, FRAME_ARRAYS[self.kind], self.path))
+        self._reader = frame_reader(self._frames, self.path)
         self._skeleton: Skeleton | None = None
         self._forget_columns()
 
@@ -175,8 +178,8 @@ class Corpus(CorpusWriting):
         path.mkdir(parents=True)
         (path / "frames").symlink_to((Path(base.path) / "frames").resolve(), target_is_directory=True)
         root = zarr.open_group(path, mode="a", zarr_format=3)
-        for name, array in base._root["clips"].arrays():
-            rows = array[: base.n_clips]
+        for name in clip_columns(base.kind, segments=base.is_segments, mirrored=base.is_mirrored):
+            rows = base.clip_column(name)
             create_column(root, f"clips/{name}", rows.shape, rows.dtype)[...] = rows
         attrs = {**base.attrs, "store_id": new_store_id(), "columns": {}, "selections": {},
                  "view_of": str(Path(base.path).resolve()),

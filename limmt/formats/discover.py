@@ -59,8 +59,7 @@ def discover(paths: Iterable[str | Path], formats: Sequence[MotionFormat],
             seen.add(path.resolve())
             fmt = forced or _detect(path, formats)
             if fmt is None:
-                names = ", ".join(f"{f.name} ({'/'.join(f.suffixes)})" for f in formats)
-                found.problems.append((path, f"no format reads this file; formats: {names}; or pass --format"))
+                found.problems.append((path, _unread(path, formats)))
             else:
                 found.files.append((path, fmt))
     return found
@@ -87,3 +86,16 @@ def _detect(path: Path, formats: list[MotionFormat]) -> MotionFormat | None:
         # Let the one reader that claims the suffix explain what is wrong with a file that does not sniff right.
         return candidates[0]
     return next((f for f in candidates if f.sniff(path)), None)
+
+
+def _unread(path: Path, formats: list[MotionFormat]) -> str:
+    """Why no format reads ``path``: the formats of its suffix that come closest (fewest keys missing, ties all
+    named) with what it lacks of each, else every format with its suffixes."""
+    lacking = [(f, missing) for f in formats if path.suffix.lower() in f.suffixes
+               if (missing := f.missing_keys(path))]
+    if not lacking:
+        names = ", ".join(f"{f.name} ({'/'.join(f.suffixes)})" for f in formats)
+        return f"no format reads this file; formats: {names}; or pass --format"
+    fewest = min(len(missing) for _, missing in lacking)
+    closest = "; ".join(f"{f.name} lacks {', '.join(missing)}" for f, missing in lacking if len(missing) == fewest)
+    return f"no format reads this file; closest: {closest}; or pass --format"

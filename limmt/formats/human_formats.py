@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from limmt.formats.amass import is_amass_npz, read_amass
-from limmt.formats.base import HumanFormat
+from limmt.formats.amass import is_amass_npz, missing_amass_arrays, read_amass
+from limmt.formats.base import HumanFormat, npz_names
 from limmt.formats.bvh import read_bvh
 from limmt.formats.phuma_smplx import read_phuma_smplx
 from limmt.human.body_model import BodyModels
@@ -23,6 +23,10 @@ class AmassNpz(HumanFormat):
     def sniff(self, path: Path) -> bool:
         # BeyondMimic's npz has joint_pos instead.
         return is_amass_npz(path)
+
+    def missing_keys(self, path: Path) -> list[str] | None:
+        names = npz_names(path)
+        return None if names is None else missing_amass_arrays(names)
 
     def read_human(self, path: Path, body_models: BodyModels | None = None) -> list[HumanMotion]:
         return read_amass(path, body_models)

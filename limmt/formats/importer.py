@@ -12,15 +12,20 @@ from collections.abc import Callable, Iterable, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from limmt.errors import LimmtError, MotionFileError
+from limmt.errors import WRITES_REFUSED, LimmtError, MotionFileError, writing_to
 from limmt.formats.base import MotionFormat
 from limmt.formats.corpus import Corpus, CorpusWriter
 from limmt.formats.discover import discover
 from limmt.formats.metadata import read_root_attrs
 from limmt.formats.pickled import trusted_pickles
 from limmt.robot.spec import RobotSpec
+
+if TYPE_CHECKING:
+    from limmt.formats.clip import Clip
+    from limmt.human.body_model import BodyModels
+    from limmt.human.motion import HumanMotion
 
 
 @dataclass
@@ -80,6 +85,8 @@ def import_files(
     Raises:
         LimmtError: for files of both kinds, or of another kind than the store's (before anything is read); in strict
             mode, for the first bad file (nothing of this import is kept).
+        OSError: for a file system that refuses writes (:data:`~limmt.errors.WRITES_REFUSED`: disk full, ...),
+            naming the file or else ``store``; the clips committed before it are kept.
     """
     from limmt.human.body_model import BodyModels
 
@@ -95,7 +102,7 @@ def import_files(
     report.failures += [(_shown(path), reason) for path, reason in strays]
     if strict and strays:
         raise LimmtError(f"{report.failures[0][0]}: {report.failures[0][1]}")
-    with ExitStack() as stack:
+    with writing_to(store), ExitStack() as stack:
         stack.enter_context(trusted_pickles(trust_pickles))
         writer: CorpusWriter | None = None
         if kind == "robot" or Path(store).exists():
@@ -106,7 +113,7 @@ def import_files(
         for done, (path, fmt) in enumerate(files, start=1):
             try:
                 _check_name(path)
-                motions = fmt.read_human(path, body_models) if kind == "human" else fmt.read(path, robot)
+                motions = _read(fmt, path, kind, robot, body_models)
             except MotionFileError as error:
                 if strict:
                     if writer is not None:
@@ -164,6 +171,23 @@ def _kind_of(files: list[tuple[Path, MotionFormat]],
     strays = [(path, f"holds {other} motion ({fmt.name}) among {kind} motion; import it into a {other} store")
               for other, members in by_kind.items() if other != kind for path, fmt in members]
     return kind, by_kind[kind], strays
+
+
+def _read(fmt: MotionFormat, path: Path, kind: str, robot: RobotSpec,
+          body_models: BodyModels | None) -> list[Clip] | list[HumanMotion]:
+    """The clips (robot ``kind``) or human motions in ``path``.
+
+    Raises:
+        MotionFileError: for a file ``fmt`` cannot read, and for one the system will not let it read (no permission,
+            an I/O error): each is that file's failure.
+        OSError: for a file system that refuses writes, which is not the file's failure: every file would fail alike.
+    """
+    try:
+        return fmt.read_human(path, body_models) if kind == "human" else fmt.read(path, robot)
+    except OSError as error:
+        if error.errno in WRITES_REFUSED:
+            raise
+        raise MotionFileError(path, f"cannot read it: {error.strerror or error}") from None
 
 
 def _check_name(path: Path) -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import zarr
-from zarr.codecs import BloscCodec
+from zarr.codecs import BloscCodec, Crc32cCodec
 
 from limmt.formats.lock import WriterLock
 from limmt.formats.metadata import FORMAT, FORMAT_VERSION, empty_stats, new_store_id, provenance_record
@@ -85,12 +85,27 @@ def clip_columns(kind: str, *, segments: bool = False,
 # 86.3 % of the raw bytes against LZ4's 87.7 %, but decoded 8x slower, costing each random clip read ~0.8 ms and a
 # full read ~20 % of its throughput.
 CODEC = BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")
+CHECKSUM = Crc32cCodec()
+"""Last in every array's codec chain (inside the shards for frames): a chunk whose bytes changed fails its read."""
+NUMBER_CODECS = (CODEC, CHECKSUM)
+"""The codecs of the frames and of every numeric array."""
+STRING_CODECS = (CHECKSUM,)
+"""The codecs of a string array: no compression (Blosc takes fixed-size items only)."""
+WRITE_CONFIG = {"write_empty_chunks": True}
+"""Every array is written storing every chunk, also one of fill values only (Zarr skips those by default): a chunk
+file that is missing is then damage a read reports, never silently zeros."""
+
+
+def for_writing(array: zarr.Array) -> zarr.Array:
+    """``array`` as a write must use it: storing every chunk (see :data:`WRITE_CONFIG`). Zarr keeps this setting
+    per opened array, not in the store, so every array opened to be written goes through here."""
+    return array.with_config(WRITE_CONFIG)
 
 
 def create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: Any, overwrite: bool = False,
                   attributes: dict[str, Any] | None = None) -> zarr.Array:
     """A per-clip array at ``path`` of ``shape`` (N,) or (N, D), chunked by :data:`CLIP_CHUNK` rows; strings are
-    stored uncompressed (Blosc takes fixed-size items only)."""
+    stored uncompressed; every chunk carries its :data:`CHECKSUM`."""
     chunks = (CLIP_CHUNK, *shape[1:])
     is_string = np.dtype(dtype).kind == "T"
     with warnings.catch_warnings():
@@ -98,7 +113,7 @@ def create_column(root: zarr.Group, path: str, shape: tuple[int, ...], dtype: An
         warnings.filterwarnings("ignore", message=".*not part of the Zarr format 3 specification.*")
         return root.create_array(
             path, shape=shape, dtype=str if is_string else dtype, chunks=chunks, overwrite=overwrite,
-            compressors=None if is_string else CODEC, attributes=attributes,
+            compressors=STRING_CODECS if is_string else NUMBER_CODECS, attributes=attributes, config=WRITE_CONFIG,
         )
 
 
@@ -113,7 +128,7 @@ def create_store(path: Path, kind: str, width: int, subject: dict[str, Any],
         root = zarr.open_group(path, mode="w-", zarr_format=3)
         root.create_array(
             FRAME_ARRAYS[kind], shape=(0, width), dtype=np.float32, chunks=(FRAME_CHUNK, width),
-            shards=(FRAMES_PER_SHARD, width), compressors=CODEC,
+            shards=(FRAMES_PER_SHARD, width), compressors=NUMBER_CODECS, config=WRITE_CONFIG,
         )
         for name, (dtype, row) in clip_columns(kind, mirrored=mirror_of is not None).items():
             create_column(root, f"clips/{name}", (0, *row), dtype)

@@ -23,8 +23,10 @@ import limmt
 from limmt.errors import CorpusError, CorpusVersionError, LimmtError
 
 FORMAT = "limmt-corpus"
-FORMAT_VERSION = "1.1"
-"""1.1 added human stores (``kind: human``); robot stores are laid out as in 1.0."""
+FORMAT_VERSION = "1.2"
+"""1.1 added human stores (``kind: human``); 1.2 a crc32c checksum on every chunk of every array, and every chunk
+stored (also one holding only the fill value), so that a missing chunk file is damage, not zeros. Stores of 1.0 and 1.1
+read as before; ``limmt corpus upgrade`` adds the checksums."""
 KINDS = ("robot", "human")
 """What a store's frames can hold: robot clips (qpos) or human motion (joint poses on a skeleton)."""
 

@@ -103,7 +103,7 @@ def read_pickled_motion(path: Path, load: Callable[[Path], Any], what: str, keys
 
     Raises:
         MotionFileError: for an empty, corrupt or truncated file, a pickle that holds more than plain data (and is
-            not trusted), a pickle that is not a dict, or missing keys.
+            not trusted), a trusted pickle whose code raises, a pickle that is not a dict, or missing keys.
     """
     if path.stat().st_size == 0:
         raise MotionFileError(path, "empty file")
@@ -116,6 +116,11 @@ def read_pickled_motion(path: Path, load: Callable[[Path], Any], what: str, keys
     except (pickle.UnpicklingError, EOFError, ValueError, TypeError, IndexError, KeyError, OSError, AttributeError,
             ImportError) as error:
         raise MotionFileError(path, f"not a readable {what} (truncated or corrupt?): {error}") from None
+    except Exception as error:
+        if not _TRUSTED.get():
+            raise  # the data unpickler runs no code of the file's, so this is limmt's bug
+        # A trusted pickle runs its own code, which may raise anything: still this file's failure alone.
+        raise MotionFileError(path, f"unpickling it raised {type(error).__name__}: {error}") from None
     if not isinstance(data, dict):
         shape = getattr(data, "shape", None)
         found = f"a {getattr(data, 'dtype', '')} array of shape {shape}" if shape else type(data).__name__

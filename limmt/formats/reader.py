@@ -3,7 +3,8 @@
 :class:`CorpusReading` is the reading half of :class:`~limmt.formats.corpus.Corpus`. Frames come straight from the
 shard files through :mod:`limmt.formats.shards` when the store is local and laid out as this package writes it, else
 through Zarr. Only what the committed counts cover is ever read: rows past ``n_clips`` / ``n_frames`` belong to an
-unfinished write.
+unfinished write. Every read is checked (:mod:`limmt.formats.integrity`): damage raises a ``CorpusError`` naming the
+file, never comes back as an array.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import zarr
 
 from limmt.errors import LimmtError
 from limmt.formats.clip import Clip
+from limmt.formats.integrity import open_array, read_rows
 from limmt.formats.layout import FRAMES_PER_SHARD, HUMAN_JOINT_WIDTH, MIRROR_COLUMNS, SEGMENT_COLUMNS, clip_columns
 from limmt.formats.metadata import CorpusMetadata
 from limmt.formats.shards import FrameReader
@@ -61,8 +63,13 @@ class CorpusReading(CorpusMetadata):
         if name not in columns:
             raise LimmtError(f"unknown clip column {name!r}; choose one of: {', '.join(columns)}")
         if name not in self._columns:
-            self._columns[name] = self._root[f"clips/{name}"][: self.n_clips]
+            self._columns[name] = self._read_array(f"clips/{name}", self.n_clips)
         return self._columns[name]
+
+    def _read_array(self, path: str, rows: int | None = None) -> np.ndarray:
+        """The first ``rows`` rows (all when None) of the array at ``path``, checked for damage."""
+        array = open_array(self._root, path, self.path)
+        return read_rows(array, 0, array.shape[0] if rows is None else rows, self.path)
 
     def index_of(self, clip: str | int) -> int:
         """The row index of a clip given by index, clip_id or name.
@@ -127,7 +134,7 @@ class CorpusReading(CorpusMetadata):
         local)."""
         if not 0 <= lo <= hi <= self.n_frames:
             raise LimmtError(f"{self.path}: frames {lo}..{hi} are outside the corpus's {self.n_frames} frames")
-        return self._reader.read(lo, hi) if self._reader is not None else self._frames[lo:hi]
+        return self._reader.read(lo, hi) if self._reader is not None else read_rows(self._frames, lo, hi, self.path)
 
     def _frames_of(self, index: int) -> np.ndarray:
         """(T, width) the frames of clip ``index``."""
@@ -231,14 +238,14 @@ class CorpusReading(CorpusMetadata):
         if path not in self._attrs["columns"]:
             choices = ", ".join(sorted(self._attrs["columns"])) or "(none)"
             raise LimmtError(f"{self.path} has no column {path!r}; columns: {choices}")
-        return self._root[path][...]
+        return self._read_array(path)
 
     def read_clip_column(self, path: str, hint: str) -> np.ndarray:
         """A derived column that covers every clip, (N,) or (N, D); an error ending in ``hint`` (what to run) when the
         store lacks it or holds it for fewer clips (clips were added since it was written)."""
         if path not in self._attrs["columns"]:
             raise LimmtError(f"{self.path} has no {path} column; {hint}")
-        values = self._root[path][...]
+        values = self._read_array(path)
         if values.shape[0] != self.n_clips:
             raise LimmtError(f"{self.path}: {path} covers {values.shape[0]} of {self.n_clips} clips; {hint}")
         return values
@@ -248,4 +255,4 @@ class CorpusReading(CorpusMetadata):
         if name not in self._attrs["selections"]:
             choices = ", ".join(sorted(self._attrs["selections"])) or "(none)"
             raise LimmtError(f"{self.path} has no selection {name!r}; selections: {choices}")
-        return self._root[f"selections/{name}"][...]
+        return self._read_array(f"selections/{name}")

@@ -44,8 +44,8 @@ class UnitreeCsv(MotionFormat):
             raise MotionFileError(path, "empty file")
         try:
             rows = np.loadtxt(path, delimiter=",", dtype=np.float64, ndmin=2)
-        except ValueError as error:
-            raise MotionFileError(path, f"not a table of numbers: {error}") from None
+        except ValueError as error:  # numpy's text counts rows two ways and advises its `usecols`: say it ourselves
+            raise MotionFileError(path, _first_bad_line(path, error)) from None
         if rows.shape[0] == 0:
             raise MotionFileError(path, "no rows")
         joints = rows.shape[1] - ROOT_DIM
@@ -65,3 +65,29 @@ class UnitreeCsv(MotionFormat):
         rows = np.concatenate([clip.qpos[:, :3], wxyz_to_xyzw(clip.qpos[:, 3:7]), clip.qpos[:, 7:]], axis=1)
         # 9 significant digits round-trip every float32 exactly.
         np.savetxt(path, rows, delimiter=",", fmt="%.9g")
+
+
+def _first_bad_line(path: Path, error: ValueError) -> str:
+    """Where and how ``path``, which ``np.loadtxt`` refused with ``error``, stops being a table of numbers: the first
+    line (1-based, as an editor shows it) with another count of values than the lines before it, or with a value that
+    is no number; ``error`` itself where no line is at fault."""
+    width = None
+    with path.open(encoding="utf-8", errors="replace") as file:
+        for number, line in enumerate(file, start=1):
+            text = line.split("#", 1)[0]  # loadtxt's comments
+            if not text.strip():
+                continue
+            values = text.split(",")
+            if width is None:
+                width = len(values)
+            elif len(values) != width:
+                return (f"line {number} has {len(values)} values where the lines before it have {width} (a truncated "
+                        f"or damaged file?)")
+            for column, value in enumerate(values, start=1):
+                if not value.strip():
+                    return f"line {number}, value {column} is empty (a truncated or damaged file?)"
+                try:
+                    float(value)
+                except ValueError:
+                    return f"line {number}, value {column}: {value.strip()!r} is not a number"
+    return f"not a table of numbers: {error}"

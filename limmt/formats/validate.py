@@ -1,12 +1,13 @@
-"""Checks that a corpus store is sound: its clip table, its frames and its derived columns agree."""
+"""Checks that a corpus store is sound: every array reads back whole (checksums, chunk files), and its clip table,
+its frames and its derived columns agree."""
 
 from __future__ import annotations
 
 import numpy as np
-import zarr
 
-from limmt.errors import LimmtError
+from limmt.errors import CorpusDamageError, LimmtError
 from limmt.formats.corpus import Corpus
+from limmt.formats.integrity import find_arrays, is_checksummed, open_array
 from limmt.formats.layout import FRAME_ARRAYS, FRAMES_PER_SHARD, HUMAN_JOINT_WIDTH, clip_columns, skeleton_problems
 from limmt.formats.metadata import add_to_stats, empty_stats
 from limmt.quaternion import NORM_TOLERANCE
@@ -19,7 +20,8 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     Checks the robot and joint count (a robot store) or the skeleton and the frames' width of 7 per joint (a human
     store), the clip table (column lengths, contiguous starts (a segment store's: within the shared frames), positive
     lengths and fps, unique ids; a human store's heights and betas; a mirror store's parents), every frame (finite
-    values, unit root or joint quaternions) and the derived columns and selections.
+    values, unit root or joint quaternions) and the derived columns and selections. Every array is read whole: a file
+    that is missing, fails its checksum or does not decode is a problem naming it.
     """
     n_clips, n_frames = corpus.n_clips, corpus.n_frames
     root = corpus._root  # noqa: SLF001 - validation inspects the raw arrays on purpose
@@ -27,15 +29,22 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     problems = _check_robot(corpus) if corpus.kind == "robot" else _check_skeleton(corpus)
     if frames.shape[0] < n_frames:
         problems.append(f"the store says {n_frames} frames but {frames_path} holds only {frames.shape[0]}")
-    for name, (_, row) in clip_columns(corpus.kind, segments=corpus.is_segments, mirrored=corpus.is_mirrored).items():
-        if f"clips/{name}" not in root:
-            problems.append(f"clips/{name} is missing")
+    columns = clip_columns(corpus.kind, segments=corpus.is_segments, mirrored=corpus.is_mirrored)
+    for name, (_, row) in columns.items():
+        try:
+            shape = open_array(root, f"clips/{name}", corpus.path).shape
+        except CorpusDamageError as error:
+            problems.append(error.problem)
             continue
-        shape = root[f"clips/{name}"].shape
         if shape[0] < n_clips:
             problems.append(f"clips/{name} has {shape[0]} rows for {n_clips} clips")
         if shape[1:] != row:
             problems.append(f"clips/{name} has rows of shape {shape[1:]}, expected {row}")
+    for name in columns if not problems else ():
+        try:
+            corpus.clip_column(name)
+        except CorpusDamageError as error:
+            problems.append(error.problem)
     if problems:
         return problems  # the checks below index these arrays
 
@@ -70,6 +79,13 @@ def validate_corpus(corpus: Corpus) -> list[str]:
     problems += _check_frames(corpus, starts)
     problems += _check_derived(corpus)
     return problems
+
+
+def unchecksummed_arrays(corpus: Corpus) -> list[str]:
+    """The paths of the store's arrays that carry no checksums (written before format 1.2; ``limmt corpus upgrade``
+    adds them): not a problem, but damage to them can read as data."""
+    arrays, _ = find_arrays(corpus._root, corpus.path)  # noqa: SLF001
+    return sorted(name for name, array in arrays.items() if not is_checksummed(array))
 
 
 def _check_robot(corpus: Corpus) -> list[str]:
@@ -129,21 +145,35 @@ def _check_mirror(corpus: Corpus) -> list[str]:
 
 
 def _check_derived(corpus: Corpus) -> list[str]:
-    """Derived columns and selections against the root index: present, one row per clip, indices in range."""
-    problems = []
+    """Derived columns and selections against the root index: present, one row per clip, indices in range; and
+    every array's metadata readable."""
     n_clips, root = corpus.n_clips, corpus._root  # noqa: SLF001
-    arrays = {name for name, node in root.members(max_depth=None) if isinstance(node, zarr.Array)}
+    found, problems = find_arrays(root, corpus.path)
+    arrays = set(found)
     for column in corpus.columns():
         if column.path not in arrays:
             problems.append(f"column {column.path} is in the index but not in the store")
-        elif root[column.path].shape[0] != n_clips:
-            problems.append(f"column {column.path} has {root[column.path].shape[0]} rows for {n_clips} clips "
-                            f"(clips were added after it was computed)")
+            continue
+        rows = root[column.path].shape[0]
+        if rows < n_clips:
+            problems.append(f"column {column.path} has {rows} rows for {n_clips} clips (clips were added after it "
+                            f"was computed)")
+        elif rows > n_clips:
+            problems.append(f"column {column.path} has {rows} rows for {n_clips} clips (the store's n_clips is "
+                            f"smaller than when the column was computed)")
+        try:
+            corpus.read_column(column.path)
+        except CorpusDamageError as error:
+            problems.append(error.problem)
     for selection in corpus.selections():
         if f"selections/{selection.name}" not in arrays:
             problems.append(f"selection {selection.name} is in the index but not in the store")
             continue
-        chosen = corpus.read_selection(selection.name)
+        try:
+            chosen = corpus.read_selection(selection.name)
+        except CorpusDamageError as error:
+            problems.append(error.problem)
+            continue
         if chosen.size and (chosen[0] < 0 or chosen[-1] >= n_clips or np.any(np.diff(chosen) <= 0)):
             problems.append(f"selection {selection.name} is not a sorted set of clip indices in [0, {n_clips})")
     indexed = {c.path for c in corpus.columns()} | {f"selections/{s.name}" for s in corpus.selections()}
@@ -162,8 +192,13 @@ def _check_frames(corpus: Corpus, starts: np.ndarray) -> list[str]:
     human = corpus.kind == "human"
     quaternions = "joint quaternions" if human else "root quaternions"
     bad_clips: dict[int, list[str]] = {}
-    for lo in range(0, corpus.n_frames, FRAMES_PER_SHARD):
-        block = frames[lo : min(lo + FRAMES_PER_SHARD, corpus.n_frames)]
+    shard = frames.shards[0] if frames.shards else FRAMES_PER_SHARD
+    for lo in range(0, corpus.n_frames, shard):
+        try:
+            block = corpus.read_frames(lo, min(lo + shard, corpus.n_frames))
+        except CorpusDamageError as error:
+            problems.append(error.problem)
+            continue
         finite = np.isfinite(block).all(axis=1)
         # (rows, Q, 4): Q = 1 root quaternion of qpos, or one per joint of (x,y,z, w,x,y,z) joint blocks
         quats = block.reshape(block.shape[0], -1, HUMAN_JOINT_WIDTH)[..., 3:] if human else block[:, None, 3:7]

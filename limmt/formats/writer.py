@@ -16,7 +16,7 @@ import numpy as np
 
 from limmt.errors import CorpusError, LimmtError
 from limmt.formats.clip import Clip, motion_id
-from limmt.formats.layout import BETAS, HUMAN_JOINT_WIDTH, STRING, clip_columns, create_column
+from limmt.formats.layout import BETAS, HUMAN_JOINT_WIDTH, STRING, clip_columns, create_column, for_writing
 from limmt.formats.lock import WriterLock
 from limmt.formats.metadata import add_to_stats, check_column_path, check_selection_name, provenance_record
 from limmt.formats.producer import Producer
@@ -83,7 +83,7 @@ class CorpusWriting(CorpusReading):
             self.refresh()
             if values.shape != (self.n_clips,):
                 raise LimmtError(f"clips/{name}: expected {self.n_clips} values, one per clip, got {values.shape}")
-            self._root[f"clips/{name}"][: self.n_clips] = values
+            for_writing(self._root[f"clips/{name}"])[: self.n_clips] = values
             self._commit(provenance=[*self.provenance, provenance_record(details.get("action", f"relabel {name}"),
                                                                          details)])
 
@@ -294,7 +294,7 @@ class CorpusWriter:
         root = self.corpus._root
         first = self.corpus.n_clips
         for name, (dtype, shape) in self._columns.items():
-            array = root[f"clips/{name}"]
+            array = for_writing(root[f"clips/{name}"])
             array.resize((first + len(rows), *shape))
             array[first:] = np.array([row[name] for row in rows], dtype=dtype)
         last = rows[-1]

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 import limmt
-from limmt.errors import LimmtError
+from limmt.errors import LimmtError, writing_to
 from limmt.formats.base import ExportEntry, MotionFormat, WriteOptions
 from limmt.formats.clip import Clip, resample_clip
 from limmt.formats.corpus import Corpus
@@ -147,27 +147,32 @@ def _export(fmt: MotionFormat, options: WriteOptions, robot: RobotSpec, clips: I
             total: int, out: Path, origin: dict[str, Any], started: float,
             on_progress: Callable[[int, int], None] | None) -> ExportRun:
     """Write ``clips`` (clip id, clip) into a staging folder, with the manifest (``origin`` gives its ``store``,
-    ``selection`` and ``chosen_by``), and swap it in for ``out``."""
-    _check_replaceable(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = out.parent / f".{out.name}.partial-{uuid.uuid4().hex[:8]}"
-    staging.mkdir()
-    try:
-        entries = _write_clips(fmt, options, robot, clips, total, staging, on_progress)
-        library = fmt.write_library(staging, out, entries)
-        manifest = {
-            "format": fmt.name, "format_version": fmt.version, "quaternion_order": fmt.quaternion_order,
-            "fps": options.fps or fmt.default_fps, "options": options.model_dump(),
-            "robot": robot.name, "joint_names": list(robot.joint_names),
-            **({"body_names": names} if (names := fmt.body_names(robot, options)) is not None else {}),
-            **origin, "limmt_version": limmt.__version__, "library": library,
-            "clips": [dataclasses.asdict(entry) for entry in entries],
-        }
-        (staging / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
-        _swap(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+    ``selection`` and ``chosen_by``), and swap it in for ``out``.
+
+    Raises:
+        OSError: for a write that fails (disk full, ...), naming the file or else ``out``; ``out`` is left as it was.
+    """
+    with writing_to(out):
+        _check_replaceable(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        staging = out.parent / f".{out.name}.partial-{uuid.uuid4().hex[:8]}"
+        staging.mkdir()
+        try:
+            entries = _write_clips(fmt, options, robot, clips, total, staging, on_progress)
+            library = fmt.write_library(staging, out, entries)
+            manifest = {
+                "format": fmt.name, "format_version": fmt.version, "quaternion_order": fmt.quaternion_order,
+                "fps": options.fps or fmt.default_fps, "options": options.model_dump(),
+                "robot": robot.name, "joint_names": list(robot.joint_names),
+                **({"body_names": names} if (names := fmt.body_names(robot, options)) is not None else {}),
+                **origin, "limmt_version": limmt.__version__, "library": library,
+                "clips": [dataclasses.asdict(entry) for entry in entries],
+            }
+            (staging / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+            _swap(staging, out)
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
     return ExportRun(format=fmt.name, out=out, selection=origin["selection"], clips=len(entries),
                      files=tuple(entry.file for entry in entries), manifest=out / MANIFEST,
                      seconds=time.perf_counter() - started)

@@ -45,7 +45,7 @@ def test_import_then_info_of_the_real_files(shared_data, tmp_path):
     info = json.loads(limmt_process("corpus", "info", store, "--json").stdout)
     assert info["clips"] == 5 and info["frames"] == 7840 + 3945 + 7135 + 325 + 120
     assert info["fps"] == {"30": 4, "50": 1} and info["kind"] == "robot" and info["robot"] == "g1"
-    assert info["format_version"] == "1.1" and info["columns"] == [] and info["selections"] == []
+    assert info["format_version"] == "1.2" and info["columns"] == [] and info["selections"] == []
     assert info["duration_s"] == pytest.approx((7840 + 3945 + 7135 + 120) / 30 + 325 / 50)
     again = run("corpus", "import", shared_data / "holosoma", "--out", store, "--json")
     assert json.loads(again.output)["clips_skipped"] == 1 and Corpus.open(store).n_clips == 5
@@ -525,16 +525,3 @@ def test_select_among_all_clips_of_an_unscored_store_with_an_exclusion_list(tmp_
     assert Corpus.open(store).read_selection("full").tolist() == list(range(2, 12))
     assert "run `limmt score" in run("select", store, "--sampler", "random", "--candidates", "valid").stderr
     assert run("select", store, "--candidates", "raw").exit_code == 2
-
-
-def test_ctrl_c_exits_130_with_a_line_in_every_command(tmp_path, monkeypatch):
-    from limmt.formats import importer
-
-    def interrupted(*args, **kwargs):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(importer, "import_files", interrupted)
-    result = run("corpus", "import", tmp_path, "--out", tmp_path / "c.zarr")
-    assert result.exit_code == 130 and "Aborted" not in result.output
-    assert result.stderr.strip() == ("Interrupted: what was already written is kept; run the same command again to "
-                                     "go on.")

@@ -25,7 +25,7 @@ def test_create_append_and_read_back(tmp_path):
         assert (back.name, back.fps, back.source) == (clip.name, clip.fps, clip.source)
     assert reopened.read_clip(clips[2].name).name == clips[2].name
     assert reopened.read_clip(clips[3].content_id).name == clips[3].name
-    assert corpus.attrs["format"] == "limmt-corpus" and corpus.format_version == "1.1"
+    assert corpus.attrs["format"] == "limmt-corpus" and corpus.format_version == metadata.FORMAT_VERSION == "1.2"
     assert corpus.attrs["robot"]["joint_names"] == list(load_robot().joint_names)
 
 
@@ -36,7 +36,7 @@ def test_newer_major_version_is_refused_and_older_minor_is_read(tmp_path):
     with pytest.raises(CorpusVersionError, match="format 2.0, newer than this limmt .* upgrade limmt"):
         Corpus.open(tmp_path / "c.zarr")
     root.attrs["format_version"] = "1.7"
-    with pytest.warns(UserWarning, match="newer than 1.1"):
+    with pytest.warns(UserWarning, match="newer than 1.2"):
         assert Corpus.open(tmp_path / "c.zarr").n_clips == 1
 
 

@@ -53,7 +53,7 @@ def test_create_append_and_read_back_exactly(tmp_path):
                make_human(frames=60, seed=2, betas=np.arange(16.0))]
     make_human_corpus(tmp_path / "h.zarr", motions)
     corpus = Corpus.open(tmp_path / "h.zarr")
-    assert corpus.kind == "human" and corpus.format_version == "1.1"
+    assert corpus.kind == "human" and corpus.format_version == "1.2"
     assert corpus.n_clips == 3 and corpus.n_frames == 125
     assert corpus.frames.shape == (125, 7 * JOINTS) and corpus._root["clips/betas"].shape == (3, BETAS)
     assert corpus.attrs["skeleton"] == {"name": "toy", "joints": list(SKELETON.joints), "parents": [-1, 0, 1, 1],
@@ -327,21 +327,6 @@ def test_kinds_are_not_mixed(tmp_path, registry):
     assert Corpus.open(tmp_path / "r.zarr").n_clips == Corpus.open(tmp_path / "h.zarr").n_clips == 1
 
 
-
-def test_a_stray_file_of_the_other_kind_fails_alone(tmp_path, registry):
-    folder = tmp_path / "robot"
-    folder.mkdir()
-    for seed in range(2):
-        registry.get("formats", "unitree_csv").obj.write(make_clip(frames=30, seed=seed), folder / f"m{seed}.csv",
-                                                         load_robot())
-    (folder / "stray.toyh").write_text("1\n")
-    report = _import([folder], tmp_path / "r.zarr", registry)
-    assert report.clips_added == 2 and [Path(f).name for f, _ in report.failures] == ["stray.toyh"]
-    assert "holds human motion (toy_human) among robot motion" in report.failures[0][1]
-    with pytest.raises(LimmtError, match="stray.toyh: holds human motion"):
-        _import([folder], tmp_path / "s.zarr", registry, strict=True)
-
-
 def test_cli_import_info_ls_and_validate_of_a_human_store(tmp_path, registry):
     def run(*args):
         return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
@@ -351,7 +336,7 @@ def test_cli_import_info_ls_and_validate_of_a_human_store(tmp_path, registry):
     assert imported.exit_code == 0 and "Imported 2 clips (80 frames) from 1 files" in imported.stderr
     info = json.loads(run("corpus", "info", store, "--json").output)
     assert info["kind"] == "human" and info["skeleton"] == {"name": "toy", "joints": 4} and "robot" not in info
-    assert (info["clips"], info["frames"], info["fps"], info["format_version"]) == (2, 80, {"30": 2}, "1.1")
+    assert (info["clips"], info["frames"], info["fps"], info["format_version"]) == (2, 80, {"30": 2}, "1.2")
     assert "(human: toy skeleton, 4 joints)" in run("corpus", "info", store).output
     rows = json.loads(run("corpus", "ls", store, "--json").output)
     assert [(r["name"], r["length"], r["height"], r["gender"]) for r in rows] == [

@@ -1,11 +1,14 @@
 from __future__ import annotations
 
+import errno
+
 import numpy as np
 import pytest
 
 from limmt.errors import MotionFileError
 from limmt.formats.corpus import Corpus
 from limmt.formats.importer import import_files
+from limmt.formats.unitree_csv import UnitreeCsv
 from limmt.plugins.manager import build_plugin_manager
 from limmt.robot.spec import load_robot
 from limmt.testing import make_clip
@@ -77,20 +80,28 @@ def test_nothing_readable_creates_no_store(tmp_path):
     assert report.files == 0 and report.failures and not (tmp_path / "x.zarr").exists()
 
 
-def test_a_file_whose_name_is_not_utf8_fails_alone(tmp_path):
-    import os
-    from pathlib import Path
+def test_a_file_the_system_will_not_read_fails_alone_but_a_full_disk_stops_the_import(tmp_path, monkeypatch):
+    _write_clips(tmp_path / "in", 3)
+    read = UnitreeCsv.read
 
-    from limmt.formats.unitree_csv import UnitreeCsv
-    from limmt.plugins import get_registry
+    def refusing(self, path, robot):
+        if path.name == "clip1.csv":
+            raise PermissionError(errno.EACCES, "Permission denied", str(path))
+        return read(self, path, robot)
 
-    robot = load_robot()
-    folder = tmp_path / "motions"
-    folder.mkdir()
-    UnitreeCsv().write(make_clip(frames=20, seed=1), folder / "good.csv", robot)
-    UnitreeCsv().write(make_clip(frames=20, seed=2), Path(os.fsdecode(os.fsencode(folder) + b"/bad\xff.csv")), robot)
-    report = import_files([folder], tmp_path / "c.zarr", formats=get_registry().objects("formats"), robot=robot)
-    assert report.clips_added == 1 and len(report.failures) == 1
-    shown, reason = report.failures[0]
-    assert shown.endswith("bad\ufffd.csv") and "not valid UTF-8" in reason
-    shown.encode("utf-8")  # prints and serialises
+    monkeypatch.setattr(UnitreeCsv, "read", refusing)
+    report = _import([tmp_path / "in"], tmp_path / "x.zarr")
+    assert report.clips_added == 2 and report.failures == [(str(tmp_path / "in" / "clip1.csv"),
+                                                            "cannot read it: Permission denied")]
+    calls = []
+
+    def full(self, path, robot):  # a reader that writes a scratch file, on a full disk
+        calls.append(path)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(UnitreeCsv, "read", full)
+    _write_clips(tmp_path / "more", 3, seed=10)
+    with pytest.raises(OSError, match=r"No space left on device: '.*x\.zarr'"):
+        _import([tmp_path / "more"], tmp_path / "x.zarr")
+    assert len(calls) == 1 and Corpus.open(tmp_path / "x.zarr").n_clips == 2
+

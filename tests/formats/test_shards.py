@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 import zarr
@@ -9,7 +11,7 @@ from limmt.formats import layout
 from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
 from limmt.formats.shards import frame_reader
-from limmt.testing import make_clip, make_corpus
+from limmt.testing import legacy_layout, make_clip, make_corpus
 
 
 @pytest.fixture
@@ -21,8 +23,8 @@ def small_shards(monkeypatch):
 
 def test_reads_exactly_what_zarr_reads(tmp_path, small_shards):
     corpus = make_corpus(tmp_path / "c.zarr", [make_clip(frames=37 + 11 * i, seed=i) for i in range(9)])
-    reader = frame_reader(corpus.frames)
-    assert reader is not None and reader.shard_rows == 64 and reader.chunk_rows == 16
+    reader = frame_reader(corpus.frames, corpus.path)
+    assert reader is not None and reader.shard_rows == 64 and reader.chunk_rows == 16 and reader.checksummed
     rng = np.random.default_rng(0)
     ranges = [(0, corpus.n_frames), (0, 0), (5, 6), (63, 65), (64, 128), *rng.integers(0, corpus.n_frames, (50, 2))]
     for lo, hi in ranges:
@@ -30,9 +32,13 @@ def test_reads_exactly_what_zarr_reads(tmp_path, small_shards):
         np.testing.assert_array_equal(reader.read(lo, hi), corpus.frames[lo:hi])
 
 
-def test_unwritten_chunks_read_as_the_fill_value(tmp_path, small_shards):
-    still = Clip(name="zeros", fps=30, qpos=np.zeros((80, 36)))  # whole chunks of zeros are never stored by Zarr
-    corpus = make_corpus(tmp_path / "c.zarr", [make_clip(frames=20, seed=0), still, make_clip(frames=20, seed=1)])
+@pytest.mark.parametrize("checksummed", [True, False])
+def test_chunks_of_zeros_read_as_zeros(tmp_path, small_shards, checksummed):
+    # Format 1.2 stores them; 1.1 left them out of the shard (Zarr's default), and they read as the fill value.
+    still = Clip(name="zeros", fps=30, qpos=np.zeros((80, 36)))
+    with contextlib.nullcontext() if checksummed else legacy_layout():
+        corpus = make_corpus(tmp_path / "c.zarr", [make_clip(frames=20, seed=0), still, make_clip(frames=20, seed=1)])
+    assert frame_reader(corpus.frames, corpus.path).checksummed is checksummed
     np.testing.assert_array_equal(corpus.read_frames(0, corpus.n_frames), corpus.frames[: corpus.n_frames])
     np.testing.assert_array_equal(corpus.read_clip("zeros").qpos, 0.0)
 
@@ -40,9 +46,9 @@ def test_unwritten_chunks_read_as_the_fill_value(tmp_path, small_shards):
 def test_other_layouts_fall_back_to_zarr(tmp_path):
     memory = zarr.create_array(zarr.storage.MemoryStore(), shape=(10, 36), dtype="f4", chunks=(5, 36),
                                shards=(10, 36))
-    assert frame_reader(memory) is None
+    assert frame_reader(memory, tmp_path) is None
     plain = zarr.create_array(str(tmp_path / "plain.zarr"), shape=(10, 36), dtype="f4", chunks=(5, 36))
-    assert frame_reader(plain) is None
+    assert frame_reader(plain, tmp_path) is None
 
 
 def test_a_damaged_shard_index_is_reported(tmp_path, small_shards):
@@ -51,6 +57,6 @@ def test_a_damaged_shard_index_is_reported(tmp_path, small_shards):
     data = bytearray(shard.read_bytes())
     data[-10] ^= 0xFF
     shard.write_bytes(bytes(data))
-    with pytest.raises(CorpusError, match="checksum mismatch"):
+    with pytest.raises(CorpusError, match="shard index fails its checksum"):
         Corpus.open(tmp_path / "c.zarr").read_clip(0)
     assert corpus.n_clips == 1

@@ -57,8 +57,8 @@ def test_bad_files_name_the_file_and_the_problem(tmp_path):
         "": "empty file",
         ",".join(["0"] * 35) + "\n": "35 columns per row; expected 36",
         good_row + "\n" + good_row.replace("0.79", "nan") + "\n": "root position is not finite .* at frame 1",
-        good_row + "\n" + good_row.rsplit(",", 1)[0] + "\n": "not a table of numbers",
-        "a,b,c\n": "not a table of numbers",
+        good_row + "\n" + good_row.rsplit(",", 1)[0] + "\n": "line 2 has 35 values where the lines before it have 36",
+        "# a comment\n\na,b,c\n": "line 3, value 1: 'a' is not a number",
         ",".join(["0"] * 36) + "\n": "zero norm at frame 0",
     }
     for text, message in cases.items():

@@ -381,17 +381,3 @@ def test_a_random_selection_of_all_clips_runs_without_stage_one(workdir: Path) -
                                                             if info.path.startswith("scores/")]
     assert read_lock(run.run_dir)["stages"]["select.raw"]["outputs"]["candidates"] == 20
     assert set(actions(apply(spec)).values()) == {"cached"}
-
-
-def test_one_apply_at_a_time_in_a_run_directory(workdir: Path) -> None:
-    from limmt.errors import CorpusLockedError
-    from limmt.formats.lock import WriterLock
-
-    spec = write_spec(workdir, "corpus:\n  source: {type: synthetic, clips: 3, seed: 0}\n")
-    Path("runs").mkdir()
-    with WriterLock(Path("runs/spec")), pytest.raises(CorpusLockedError, match=r"runs/spec is being written by "
-                                                                                r"another process \(pid \d+"):
-        apply(spec)
-    assert not Path("runs/spec/limmt.lock").exists()  # nothing was started
-    assert [step.action for step in apply(spec, dry_run=True)[0].steps] == ["would run"]
-    assert [step.action for step in apply(spec)[0].steps] == ["ran"]

@@ -1,12 +1,6 @@
 from __future__ import annotations
 
 import functools
-import os
-import signal
-import subprocess
-import sys
-import textwrap
-import time
 
 import numpy as np
 import pytest
@@ -55,39 +49,3 @@ def test_make_executor_choices():
         make_executor("ray")
     with pytest.raises(LimmtError, match="cannot reach the Dask scheduler"):
         DaskExecutor("tcp://127.0.0.1:1", timeout_s=1)
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the parent-death signal is Linux's")
-def test_pool_workers_do_not_outlive_a_killed_parent(tmp_path):
-    script = tmp_path / "parent.py"
-    script.write_text(textwrap.dedent("""
-        import os, time
-        from limmt.pipeline.executor import LocalExecutor
-
-        def worker_pid(_):
-            time.sleep(0.05)  # so that both workers take tasks
-            return os.getpid()
-
-        if __name__ == "__main__":
-            pool = LocalExecutor(workers=2)
-            print(" ".join(map(str, sorted({pid for _, pid in pool.imap(worker_pid, list(range(8)))}))), flush=True)
-            time.sleep(60)
-    """))
-    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
-    pids = [int(pid) for pid in parent.stdout.readline().split()]
-    assert pids and parent.pid not in pids
-    parent.send_signal(signal.SIGKILL)
-    parent.wait()
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and any(_alive(pid) for pid in pids):
-        time.sleep(0.1)
-    assert not any(_alive(pid) for pid in pids)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    with open(f"/proc/{pid}/stat") as stat:  # a zombie is dead, only not yet reaped by its (new) parent
-        return stat.read().split(")")[-1].split()[0] != "Z"

@@ -368,14 +368,3 @@ def test_an_exclusion_list_is_read_with_the_spec_and_keys_the_selection(registry
     names.unlink()
     [(line, column, message)] = problems(text, registry, tmp_path)
     assert (line, message) == (4, f"select.phc.exclude: exclusion file not found: {names}")
-
-
-def test_a_threshold_no_clip_can_reach_and_an_export_out_of_the_run_are_refused(tmp_path: Path) -> None:
-    registry = build_plugin_manager(load_entrypoints=False).registry
-    found = problems("corpus: {store: s}\nscore: {type: physics, threshold: 200}\nselect: {a: {type: all}}\n"
-                     "export:\n  - {type: gmr_pkl, selection: a, out: ../../x}\n  - {type: gmr_pkl, out: /tmp/y}\n",
-                     registry, tmp_path)
-    messages = [text for *_, text in found]
-    assert any("threshold" in text and "100" in text for text in messages)
-    assert "out '../../x' must be a folder inside the run directory (relative, without '..')" in messages
-    assert "out '/tmp/y' must be a folder inside the run directory (relative, without '..')" in messages

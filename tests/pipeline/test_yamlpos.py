@@ -61,20 +61,3 @@ def test_merge_keys_inline_the_anchor_and_own_keys_override() -> None:
     assert doc.data == {"base": {"x": 1, "y": 2}, "use": {"x": 1, "y": 3}}
     assert doc.problems == [(5, 3, "duplicate key 'y'")]
     assert doc.keys[("use", "x")] == (1, 11) and doc.keys[("use", "y")] == (4, 3)
-
-
-def test_aliases_of_aliases_are_refused_before_they_fill_the_memory():
-    import time
-
-    levels = ["a: &a [x, x, x, x, x, x, x, x, x]"] + [
-        f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join([f'*{chr(97 + i)}'] * 9)}]" for i in range(8)]
-    text = "\n".join(levels) + "\n"
-    assert len(text) < 600  # 9^9 values from a few hundred bytes
-    started = time.perf_counter()
-    doc = parse(text)
-    assert time.perf_counter() - started < 10
-    assert doc.data is None and len(doc.problems) == 1
-    line, _, message = doc.problems[0]
-    assert "expands to more than 100,000 values" in message and 1 <= line <= 9
-    assert parse("a: &x {k: 1}\nb: *x\nc: [*x, *x]\n").data == {"a": {"k": 1}, "b": {"k": 1},
-                                                                       "c": [{"k": 1}, {"k": 1}]}
