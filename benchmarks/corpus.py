@@ -241,11 +241,13 @@ def main() -> None:
         row("sequential iter_clips without checksums", f"{raw_mb / min(unchecked_s):.0f} MB/s",
             f"({min(unchecked_s):.1f} s)")
         row("checksums' cost on sequential reads", f"{cost:+.1%}", "goal <= 10 %", cost <= 0.10)
-        one = Corpus.open(unchecked)
-        one.read_clip(int(picks[0]))
-        unchecked_ms = statistics.median([best_of(1, lambda i=int(i): one.read_clip(i)) for i in picks[1:]]) * 1e3
+        both = [Corpus.open(store), Corpus.open(unchecked)]
+        for opened in both:
+            opened.read_clip(int(picks[0]))
+        pairs = [[best_of(1, lambda c=c, i=int(i): c.read_clip(i)) for c in both] for i in picks[1:]]
+        checked_ms, unchecked_ms = (statistics.median(times) * 1e3 for times in zip(*pairs))
         row("random read_clip without checksums, median", f"{unchecked_ms:.2f} ms",
-            f"checksums' cost {median_ms / unchecked_ms - 1:+.1%}")
+            f"checksums' cost {checked_ms / unchecked_ms - 1:+.1%} (each clip read from both in turn)")
     finally:
         if args.out is None:
             shutil.rmtree(workdir)
