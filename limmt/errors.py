@@ -104,6 +104,21 @@ class PluginError(LimmtError):
     """A plugin that failed to import or to register its components."""
 
 
+class StepError(LimmtError):
+    """A step of ``limmt apply`` that stopped on a ``LimmtError`` (its ``__cause__``): the message names the step
+    (``score``, ``select.main``, ``export.0``) before the error's own, so that a run of many steps says which failed.
+
+    Attributes:
+        step: the step's name, as the plan and ``limmt.lock`` name it.
+        error: the error it stopped on.
+    """
+
+    def __init__(self, step: str, error: LimmtError) -> None:
+        self.step = step
+        self.error = error
+        super().__init__(f"step {step} failed: {error}")
+
+
 class SpecError(LimmtError):
     """A spec file with one or more located problems.
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
+
+from limmt.plugins.scaffold import TEMPLATES
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -25,5 +28,21 @@ def test_the_wheel_ships_robots_and_the_entry_points(tmp_path):
     wheel = zipfile.ZipFile(tmp_path / result.stdout.strip().splitlines()[-1])
     names = wheel.namelist()
     assert "limmt/robots/g1/robot.yaml" in names and "limmt/robots/__init__.py" in names
+    templates = {f"limmt/plugins/templates/{path.name}" for path in (ROOT / "limmt/plugins/templates").iterdir()}
+    assert len(templates) == 2 + 2 * len(TEMPLATES) and templates <= set(names)  # what `limmt plugins new` copies
     text = wheel.read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
     assert "limmt = limmt.__main__:main" in text and "limmt = limmt.testing" in text
+
+
+def test_pyproject_comments_speak_of_what_is_there():
+    """Issue 19, item 11: a comment cited a design file that is not in the repository, and a dependency's comment sat
+    on another dependency's line."""
+    text = (ROOT / "pyproject.toml").read_text()
+    for cited in re.findall(r"#.*?\b([\w./-]+\.(?:md|py|toml|yaml))\b", text):
+        assert (ROOT / cited).exists(), f"pyproject.toml cites {cited}, which is not in the repository"
+    described = {"imageio-ffmpeg": "MP4", "matplotlib": "plots", "dask": "executor"}
+    for line in text.splitlines():
+        package = re.match(r'\s*"([\w-]+)', line)
+        if package and "#" in line and package.group(1) in described:
+            assert described[package.group(1)] in line.split("#", 1)[1], line
+            assert line.count("#") == 1, f"two comments on one line: {line}"

@@ -7,10 +7,18 @@ import dataclasses
 from pathlib import Path
 
 import click
-from rich.progress import TextColumn
 from rich.table import Table
 
-from limmt.cli.common import ListingGroup, err, json_option, out, print_json, progress_bar, scorer_option
+from limmt.cli.common import (
+    ListingGroup,
+    counted,
+    err,
+    json_option,
+    print_json,
+    print_table,
+    progress_bar,
+    scorer_option,
+)
 from limmt.plugins import get_registry
 
 
@@ -38,18 +46,22 @@ def analyze_ars(store: Path, embedding: str | None, candidates: str, scorer_name
     standardised embeddings), EDR = d_eff/D, and the ratio r* = 0.5·EDR² with the count it selects."""
     from limmt.formats.corpus import Corpus
     from limmt.stages.score.scorer import scorer_roles
+    from limmt.stages.select.ars import small_sample
     from limmt.stages.select.sampler import SamplerConfig, corpus_ars
 
     roles = scorer_roles(get_registry(), scorer_name)
     config = SamplerConfig(embedding=embedding, candidates=candidates, ratio="auto")
     result = corpus_ars(Corpus.open(store), config, roles)
+    warning = small_sample(result.n)
     if json_:
-        print_json(dataclasses.asdict(result))
+        print_json({**dataclasses.asdict(result), "small_sample": warning})
         return
     table = Table(show_header=False, box=None)
     for key, value in dataclasses.asdict(result).items():
         table.add_row(key, f"{value:.4g}" if isinstance(value, float) else f"{value:,}")
-    out.print(table)
+    print_table(table)
+    if warning:
+        err.print(f"[yellow]warning[/yellow]: {warning}", highlight=False)
 
 
 @analyze.command("calibrate")
@@ -95,11 +107,11 @@ def analyze_calibrate(store: Path, percentile: float, per: str, term_roles: tupl
         if not isinstance(scorer, PhysicsScorer):
             raise LimmtError(f"--per window replays clips with a physics scorer; the {scorer_name!r} scorer has no "
                              f"windows")
-    with progress_bar("[bold]Replaying", TextColumn("valid clips")) as progress:
-        task = progress.add_task("", total=None, visible=per == "window")
+    # Only --per window replays clips and reports them; the bar appears at the first report.
+    with progress_bar("calibrate", "valid clips") as progress:
         done = calibrate_store(corpus, percentile=percentile, roles=dict(_term_role(r) for r in term_roles),
                                column_roles=column_roles, per=per, scorer=scorer,
-                               on_clip=lambda replayed, total: progress.update(task, completed=replayed, total=total),
+                               on_clip=lambda replayed, total: progress.update(replayed, total, what="replaying"),
                                selections=selections, clusters=clusters, cluster_column=cluster_column)
     if json_:
         print_json(done.to_dict())
@@ -107,14 +119,13 @@ def analyze_calibrate(store: Path, percentile: float, per: str, term_roles: tupl
     result, written = done.calibration, done.selections
     table = Table(title=f"penalty terms over {result.population()}", title_justify="left")
     for header in ("term", "unit", "role", "p50", "p90", "p95", "p99", "max", "boundary", "weight", "default"):
-        table.add_column(header, justify="left" if header in ("term", "unit", "role") else "right",
-                         no_wrap=header == "term")
+        table.add_column(header, justify="left" if header in ("term", "unit", "role") else "right")
     for term in result.terms.values():
         numbers = [term.percentiles["p50"], term.percentiles["p90"], term.percentiles["p95"],
                    term.percentiles["p99"], term.max, term.boundary, term.weight, term.default_weight]
         table.add_row(term.name, term.unit, term.role, *("-" if v is None else f"{v:.4g}" for v in numbers))
-    out.print(table)
+    print_table(table)
     click.echo(result.weights_block())
     if written:
-        err.print(f"Wrote {len(written)} selections: " + ", ".join(f"{n} ({k})" for n, k in written.items()),
+        err.print(f"Wrote {counted(len(written), 'selection')}: " + ", ".join(f"{n} ({k})" for n, k in written.items()),
                   highlight=False)

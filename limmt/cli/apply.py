@@ -9,10 +9,9 @@ from pathlib import Path
 from typing import Any
 
 import click
-from rich.progress import TextColumn
 from rich.table import Table
 
-from limmt.cli.common import err, json_option, out, print_json, progress_bar
+from limmt.cli.common import err, json_option, print_json, print_table, progress_bar
 
 
 @click.command("apply")
@@ -37,14 +36,15 @@ def apply_spec(spec_file: Path, run_dir: Path | None, force: bool, from_stage: s
     from limmt.pipeline.apply import OnStep, apply
 
     current: dict[str, Any] = {}
-    with progress_bar("[bold]{task.description}", TextColumn("{task.fields[what]}")) as progress:
-        task = progress.add_task("", total=None, what="", visible=False)
+    with progress_bar("apply") as progress:
 
         def begin(run: Any, step: Any, action: str, reason: str) -> None:
             current["step"] = step.name
-            label = f"{run.label}: " if run.label else ""
-            progress.update(task, description=f"{label}{step.name}", completed=0, total=None, what=reason,
-                            visible=action != "cached")
+            current["label"] = f"{run.label}: {step.name}" if run.label else step.name
+            if action == "cached":
+                progress.hide()
+            else:
+                progress.update(0, None, what=current["label"], note=reason)
 
         def end(run: Any, outcome: Any) -> None:
             label = f"[dim]{run.label}[/dim] " if run.label else ""
@@ -52,7 +52,8 @@ def apply_spec(spec_file: Path, run_dir: Path | None, force: bool, from_stage: s
             err.print(f"{label}{outcome.name:<14} {outcome.action:<7}{timing}  [dim]{outcome.reason}[/dim]")
 
         def advance(done: int, total: int | None, what: str) -> None:
-            progress.update(task, completed=done, total=total, what=what)
+            # The steps count clips, files, windows..., which ``what`` names ("scoring clips").
+            progress.update(done, total, what=f"{current['label']}: {what}" if what else current["label"])
 
         started = time.perf_counter()
         try:
@@ -70,16 +71,33 @@ def apply_spec(spec_file: Path, run_dir: Path | None, force: bool, from_stage: s
         print_json({"seconds": round(seconds, 3), "runs": summary})
         return
     if dry_run:
-        table = Table(title="plan", title_justify="left")
-        for header in ("run", "step", "action", "reason"):
-            table.add_column(header)
+        # A run column only for a sweep's runs: a spec's one run has no label, and the column would stay empty.
+        sweep = any(o.label for o in outcomes)
+        table = Table(*(["run"] if sweep else []), "step", "action", "reason", title="plan", title_justify="left")
         for o in outcomes:
             for step in o.steps:
-                table.add_row(o.label or "", step.name, step.action, step.reason)
-        out.print(table)
+                table.add_row(*([o.label or ""] if sweep else []), step.name, step.action, step.reason)
+        print_table(table)
         return
-    ran = sum(len(o.ran) for o in outcomes)
-    steps = sum(len(o.steps) for o in outcomes)
     where = ", ".join(sorted({str(o.run_dir) for o in outcomes}))
-    err.print(f"Done in {seconds:.1f} s: {ran} of {steps} steps ran, the rest were up to date; results in {where}",
-              highlight=False)
+    err.print(f"Done in {seconds:.1f} s: {steps_done([step.action for o in outcomes for step in o.steps])}; "
+              f"results in {where}", highlight=False)
+
+
+NOT_RUN = {"shared": "copied from another run of the sweep", "cached": "up to date"}
+"""What a step that did not run was instead, by its action."""
+
+
+def steps_done(actions: list[str]) -> str:
+    """What the steps of an apply did, given each one's action (``ran``, or one of :data:`NOT_RUN`): "all 4 steps
+    ran", "1 of 4 steps ran, 3 were up to date", "no step ran, all 4 were up to date"."""
+    total, ran = len(actions), actions.count("ran")
+    rest = [(actions.count(action), what) for action, what in NOT_RUN.items() if action in actions]
+    if total == 1:
+        return "its one step ran" if ran else f"its one step was {rest[0][1]}"
+    if ran == total:
+        return f"all {total} steps ran"
+    head = "no step ran" if ran == 0 else f"{ran} of {total} steps ran"
+    if len(rest) == 1 and rest[0][0] == total:
+        return f"{head}, all {total} were {rest[0][1]}"
+    return ", ".join([head, *(f"{count} {'was' if count == 1 else 'were'} {what}" for count, what in rest)])

@@ -8,16 +8,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
-from rich.progress import TextColumn
-from rich.table import Table
+from rich.table import Column, Table
 
 from limmt.cli.common import (
     ListingGroup,
+    counted,
     err,
+    figure,
     json_option,
-    out,
     parse_settings,
     print_json,
+    print_table,
     progress_bar,
     provenance,
 )
@@ -67,11 +68,10 @@ def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None,
     from limmt.formats.importer import import_files
     from limmt.robot.spec import load_robot
 
-    with progress_bar("[bold]Importing", tail=(TextColumn("{task.description}"),)) as progress:
-        task = progress.add_task("", total=None)
+    with progress_bar("import", "files") as progress:
 
         def advance(path: Path, done: int, total: int) -> None:
-            progress.update(task, completed=done, total=total, description=path.name)
+            progress.update(done, total, note=path.name)
 
         report = import_files(
             paths, store, formats=get_registry().objects("formats"), robot=load_robot(robot_name),
@@ -81,13 +81,14 @@ def corpus_import(paths: tuple[Path, ...], store: Path, format_name: str | None,
     if json_:
         print_json(report.to_json())
     else:
-        err.print(f"Imported {report.clips_added} clips ({report.frames_added} frames) from {report.files} files "
-                  f"into {store}" + (f"; {report.clips_skipped} already there" if report.clips_skipped else "")
-                  + (f"; ignored {report.ignored} files no format reads" if report.ignored else ""))
+        err.print(f"Imported {counted(report.clips_added, 'clip')} ({counted(report.frames_added, 'frame')}) from "
+                  f"{counted(report.files, 'file')} into {store}"
+                  + (f"; {report.clips_skipped:,} already there" if report.clips_skipped else "")
+                  + (f"; ignored {counted(report.ignored, 'file')} no format reads" if report.ignored else ""))
         for path, reason in report.failures:
             err.print(f"[red]failed[/red] {path}: {reason}", highlight=False)
         if report.failures:
-            err.print(f"{len(report.failures)} files failed.")
+            err.print(f"{counted(len(report.failures), 'file')} failed.")
     if report.failures:
         sys.exit(1)
 
@@ -104,11 +105,11 @@ def corpus_synth(clips: int, seed: int, store: Path, fps: float, artifact_share:
     with one labelled artifact each, in the columns labels/artifact, labels/artifact_magnitude and labels/behaviour."""
     from limmt.formats.synthetic import write_corpus
 
-    with progress_bar("[bold]Synthesizing") as progress:
-        task = progress.add_task("", total=clips)
+    with progress_bar("synthesize", "clips") as progress:
         written = write_corpus(store, clips, seed, fps=fps, artifact_share=artifact_share, provenance=provenance(),
-                               on_clip=lambda done: progress.update(task, completed=done))
-    err.print(f"Wrote {written.n_clips} synthetic clips ({written.n_frames} frames) to {store}", highlight=False)
+                               on_clip=lambda done: progress.update(done, clips))
+    err.print(f"Wrote {counted(written.n_clips, 'synthetic clip')} ({counted(written.n_frames, 'frame')}) to {store}",
+              highlight=False)
 
 
 @corpus.command("split")
@@ -158,17 +159,16 @@ def corpus_segment(store: Path, frames: int, overlap: int, min_frames: int | Non
     from limmt.formats.segments import segment_corpus
 
     parent = _open(store)
-    with progress_bar("[bold]Segmenting") as progress:
-        task = progress.add_task("", total=parent.n_clips)
+    with progress_bar("segment", "clips") as progress:
         made = segment_corpus(parent, out_store, frames, overlap=overlap, min_frames=min_frames,
-                              provenance=provenance(), on_clip=lambda done: progress.update(task, completed=done))
+                              provenance=provenance(), on_clip=lambda done: progress.update(done, parent.n_clips))
     summary = {"store": str(out_store), "of": str(store), "segments": made.n_clips,
                "frames": int(made.clip_column("length").sum())}
     if json_:
         print_json(summary)
         return
-    err.print(f"Wrote {made.n_clips:,} segments ({summary['frames']:,} frames, shared with {store}) to {out_store}",
-              highlight=False)
+    err.print(f"Wrote {counted(made.n_clips, 'segment')} ({counted(summary['frames'], 'frame')}, shared with {store}) "
+              f"to {out_store}", highlight=False)
 
 
 @corpus.command("subset")
@@ -194,12 +194,11 @@ def corpus_subset(store: Path, selection: str | None, expr: str | None, out_stor
     else:
         clips, chosen_by = clips_where(parent, expr), {"where": expr}
         if not clips.size:
-            raise LimmtError(f"--where {expr!r} holds for none of the {parent.n_clips:,} clips of {store}; nothing "
-                             f"written")
-    with progress_bar("[bold]Copying clips") as progress:
-        task = progress.add_task("", total=int(clips.size))
+            raise LimmtError(f"--where {expr!r} holds for none of the {counted(parent.n_clips, 'clip')} of {store}; "
+                             f"nothing written")
+    with progress_bar("subset", "clips") as progress:
         made = subset_corpus(parent, clips, out_store, provenance={**provenance(), **chosen_by},
-                             on_clip=lambda done, total: progress.update(task, completed=done, total=total))
+                             on_clip=lambda done, total: progress.update(done, total))
     record = made.provenance[-1]
     summary = {"store": str(out_store), "of": str(store), **chosen_by, "clips": made.n_clips,
                "of_clips": parent.n_clips, "frames": int(made.clip_column("length").sum()),
@@ -209,10 +208,10 @@ def corpus_subset(store: Path, selection: str | None, expr: str | None, out_stor
     if json_:
         print_json(summary)
         return
-    frames = f"{summary['frames']:,} frames" + (f", shared with {made.attrs['segments_of']}" if made.is_segments
-                                                 else "")
-    err.print(f"Wrote {made.n_clips:,} of {parent.n_clips:,} clips ({frames}) of {store} to {out_store}; derived "
-              f"columns: {len(summary['columns'])}, selections: {len(summary['selections'])}", highlight=False)
+    frames = counted(summary["frames"], "frame") + (f", shared with {made.attrs['segments_of']}" if made.is_segments
+                                                    else "")
+    err.print(f"Wrote {made.n_clips:,} of {counted(parent.n_clips, 'clip')} ({frames}) of {store} to {out_store}; "
+              f"derived columns: {len(summary['columns'])}, selections: {len(summary['selections'])}", highlight=False)
     for path, why in summary["dropped_columns"].items():
         err.print(f"  dropped column {path}: {why}", highlight=False)
     if summary["dropped_selections"]:
@@ -231,18 +230,18 @@ def corpus_merge(stores: tuple[Path, ...], out_store: Path, json_: bool) -> None
     from limmt.formats.merge import merge_corpora
 
     inputs = [_open(store) for store in stores]
-    with progress_bar("[bold]Merging") as progress:
-        task = progress.add_task("", total=sum(store.n_clips for store in inputs))
+    with progress_bar("merge", "clips") as progress:
         result = merge_corpora(inputs, out_store, provenance=provenance(),
-                               on_clip=lambda done, total: progress.update(task, completed=done, total=total))
+                               on_clip=lambda done, total: progress.update(done, total))
     summary = result.to_json()
     if json_:
         print_json(summary)
         return
     skipped = f"; skipped {summary['skipped']:,} already given" if summary["skipped"] else ""
     sources = f"{len(stores)} stores" if len(stores) > 1 else str(stores[0])
-    err.print(f"Wrote {result.clips:,} clips ({summary['frames']:,} frames) of {sources} to {out_store}; derived "
-              f"columns: {len(result.columns)}{skipped}", highlight=False)
+    err.print(f"Wrote {counted(result.clips, 'clip')} ({counted(summary['frames'], 'frame')}) of {sources} to "
+              f"{out_store}; derived columns: {len(result.columns)}{skipped}", highlight=False)
+
     for path, why in result.dropped_columns.items():
         err.print(f"  dropped column {path}: {why}", highlight=False)
     for store, names in result.dropped_selections.items():
@@ -262,17 +261,17 @@ def corpus_trim(store: Path, out_store: Path, min_frames: int | None, json_: boo
     from limmt.stages.score.trim import trim_corpus
 
     parent = _open(store)
-    with progress_bar("[bold]Trimming") as progress:
-        task = progress.add_task("", total=parent.n_clips)
+    with progress_bar("trim", "clips") as progress:
         made = trim_corpus(parent, out_store, min_frames=min_frames, provenance=provenance(),
-                           on_clip=lambda done: progress.update(task, completed=done))
+                           on_clip=lambda done: progress.update(done, parent.n_clips))
     summary = {"store": str(out_store), "of": str(store), "clips": parent.n_clips, "stretches": made.n_clips,
                "frames": int(made.clip_column("length").sum()), "of_frames": parent.n_frames}
     if json_:
         print_json(summary)
         return
-    err.print(f"Kept {made.n_clips:,} stretches ({summary['frames']:,} of {parent.n_frames:,} frames) of "
-              f"{parent.n_clips:,} clips in {out_store}", highlight=False)
+    err.print(f"Kept {counted(made.n_clips, 'stretch', 'stretches')} ({summary['frames']:,} of "
+              f"{counted(parent.n_frames, 'frame')}) of {counted(parent.n_clips, 'clip')} in {out_store}",
+              highlight=False)
 
 
 @corpus.command("mirror")
@@ -287,18 +286,18 @@ def corpus_mirror(store: Path, out_store: Path, json_: bool) -> None:
 
     parent = _open(store)
     check_mirrorable(parent, out_store)
-    with progress_bar("[bold]Mirroring") as progress:
-        task = progress.add_task("", total=2 * parent.n_clips)
+    with progress_bar("mirror", "clips") as progress:
         made = mirror_corpus(parent, out_store, provenance=provenance(),
-                             on_clip=lambda done: progress.update(task, completed=done))
+                             on_clip=lambda done: progress.update(done, 2 * parent.n_clips))
     mirrored = int(made.clip_column("mirrored").sum())
     summary = {"store": str(out_store), "of": str(store), "clips": made.n_clips, "originals": made.n_clips - mirrored,
                "mirrored": mirrored, "frames": made.n_frames}
     if json_:
         print_json(summary)
         return
-    err.print(f"Wrote {made.n_clips:,} clips ({summary['originals']:,} of {store} and {mirrored:,} mirrored copies, "
-              f"{made.n_frames:,} frames) to {out_store}", highlight=False)
+    err.print(f"Wrote {counted(made.n_clips, 'clip')} ({summary['originals']:,} of {store} and "
+              f"{counted(mirrored, 'mirrored copy', 'mirrored copies')}, {counted(made.n_frames, 'frame')}) to "
+              f"{out_store}", highlight=False)
 
 
 @corpus.command("info")
@@ -320,34 +319,56 @@ def corpus_info(store: Path, json_: bool) -> None:
     table.add_row("clips", f"{summary['clips']:,}")
     table.add_row("frames", f"{summary['frames']:,}")
     table.add_row("duration", f"{summary['duration_s'] / 3600:.2f} h ({summary['duration_s']:.1f} s)")
-    table.add_row("fps", ", ".join(f"{fps} ({n} clips)" for fps, n in summary["fps"].items()) or "-")
+    table.add_row("fps", ", ".join(f"{fps} ({counted(n, 'clip')})" for fps, n in summary["fps"].items()) or "-")
     table.add_row("sources", ", ".join(f"{s} ({n})" for s, n in summary["sources"].items()) or "-")
     table.add_row("columns", "\n".join(f"{c['path']} {tuple(c['shape'])} {c['dtype']}"
                                        for c in summary["columns"]) or "-")
-    table.add_row("selections", "\n".join(f"{s['name']} ({s['size']} clips)" for s in summary["selections"]) or "-")
-    out.print(table)
+    table.add_row("selections", "\n".join(f"{s['name']} ({counted(s['size'], 'clip')})"
+                                          for s in summary["selections"]) or "-")
+    print_table(table)
 
 
 @corpus.command("ls")
 @click.argument("store", type=click.Path(path_type=Path))
-@click.option("--limit", type=click.IntRange(min=0), help="Show at most this many clips.")
+@click.option("--columns", metavar="A,B,...",
+              help="Show these columns, in this order, by path or by the table's short name (s_phy) [default: "
+                   "clip_id, name, source, fps, length (and a human, segment or mirror store's own), every (N,) "
+                   "derived column, then a column per selection: whether each clip is in it].")
+@click.option("--where", "expr", metavar="EXPR",
+              help="Only the clips for which EXPR holds, e.g. 'keep == false and s_phy < 95' (the language of "
+                   "`corpus subset --where`; columns by path or short name).")
+@click.option("--sort", metavar="COL[:desc]", help="Sort the clips by this column, ascending or :desc (NaN last).")
+@click.option("--limit", type=click.IntRange(min=0), help="Show at most this many clips (after --where and --sort).")
+@click.option("--format", "format_name", type=click.Choice(["table", "csv", "json"]),
+              help="table (short headers), or csv or json (columns by path) [default: table].")
 @json_option
-def corpus_ls(store: Path, limit: int | None, json_: bool) -> None:
-    """List clips, one row each, with every per-clip scalar column in the store."""
-    opened = _open(store)
-    fields = opened.scalar_columns(limit)
-    count = len(fields["clip_id"])
-    listed = {name: values.tolist() for name, values in fields.items()}
-    rows = [dict(zip(listed, values)) for values in zip(*listed.values())]
-    if json_:
-        print_json(rows)
+def corpus_ls(store: Path, columns: str | None, expr: str | None, sort: str | None, limit: int | None,
+              format_name: str | None, json_: bool) -> None:
+    """List clips, one row each, with their per-clip columns: the clip table's, each derived (N,) column (scores,
+    labels) and each selection's; --where, --sort, --limit and --columns make it a query."""
+    from limmt.formats.listing import list_clips
+
+    if json_ and format_name not in (None, "json"):
+        raise click.UsageError(f"--json prints JSON; it cannot be given with --format {format_name}")
+    listing = list_clips(_open(store), columns=columns.split(",") if columns is not None else None, where=expr,
+                         sort=sort, limit=limit)
+    if json_ or format_name == "json":
+        print_json(listing.rows())
         return
-    table = Table(*fields)
-    for row in rows:
-        table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row.values()))
-    out.print(table)
-    if count < opened.n_clips:
-        err.print(f"{count} of {opened.n_clips} clips shown")
+    if format_name == "csv":
+        click.echo(listing.csv(), nl=False)
+        return
+    table = Table(*(Column(listing.headers[path], justify="right" if values.dtype.kind in "iuf" else "left")
+                    for path, values in listing.columns.items()))
+    for row in listing.rows():
+        table.add_row(*map(figure, row.values()))
+    print_table(table)
+    hidden = listing.count < listing.matched
+    if expr is not None:
+        err.print(f"{listing.matched:,} of {counted(listing.total, 'clip')} match --where"
+                  + (f"; {listing.count:,} shown" if hidden else ""), highlight=False)
+    elif hidden:
+        err.print(f"{listing.count:,} of {counted(listing.total, 'clip')} shown", highlight=False)
 
 
 @corpus.command("validate")
@@ -364,14 +385,15 @@ def corpus_validate(store: Path, json_: bool) -> None:
     if json_:
         print_json({"store": str(store), "ok": not problems, "problems": problems, "unchecksummed": unchecksummed})
     elif problems:
-        err.print(f"{store}: {len(problems)} problems", highlight=False)
+        err.print(f"{store}: {counted(len(problems), 'problem')}", highlight=False)
         for problem in problems:
             click.echo(f"  {problem}")
     else:
-        err.print(f"{store}: sound ({opened.n_clips} clips, {opened.n_frames} frames)", highlight=False)
+        err.print(f"{store}: sound ({counted(opened.n_clips, 'clip')}, {counted(opened.n_frames, 'frame')})",
+                  highlight=False)
     if unchecksummed and not json_:
-        err.print(f"{store}: {len(unchecksummed)} arrays carry no checksums (written before corpus format 1.2), so "
-                  f"damage to them can go unseen: {', '.join(unchecksummed[:5])}"
+        err.print(f"{store}: no checksums on {counted(len(unchecksummed), 'array')} (written before corpus format "
+                  f"1.2), so damage there can go unseen: {', '.join(unchecksummed[:5])}"
                   f"{', ...' if len(unchecksummed) > 5 else ''}; `limmt corpus upgrade {store}` adds them",
                   highlight=False)
     if problems:
@@ -387,15 +409,14 @@ def corpus_upgrade(store: Path, json_: bool) -> None:
     second run finishes the work. Run it while nothing else reads the store."""
     from limmt.formats.upgrade import upgrade_store
 
-    with progress_bar("[bold]Upgrading", TextColumn("{task.fields[array]}")) as progress:
-        task = progress.add_task("", total=None, array="")
-        done = upgrade_store(store, on_array=lambda name, finished, total: progress.update(
-            task, completed=finished, total=total, array=name))
+    with progress_bar("upgrade", "arrays") as progress:
+        done = upgrade_store(store, on_array=lambda name, finished, total: progress.update(finished, total,
+                                                                                            note=name))
     if json_:
         print_json({"store": str(store), "upgraded": done.upgraded, "shared": done.shared,
                     "format_version": done.format_version})
         return
-    err.print(f"{store}: checksums added to {len(done.upgraded)} arrays; corpus format {done.format_version}"
+    err.print(f"{store}: checksums added to {counted(len(done.upgraded), 'array')}; corpus format {done.format_version}"
               if done.upgraded else f"{store}: every array of its own already carries checksums", highlight=False)
     if done.shared:
         err.print(f"{store}: its frames are shared with the store it was made from ({', '.join(done.shared)}); "
@@ -443,12 +464,11 @@ def corpus_show(store: Path, clip: str, out_file: Path, width: int | None, heigh
                              robot=opened.robot_name)
         err.print(f"Wrote a contact sheet of clip {index} ({motion.name}) to {out_file}", highlight=False)
         return
-    with progress_bar("[bold]Rendering") as progress:
-        task = progress.add_task("", total=None)
+    with progress_bar("show", "frames") as progress:
         count = render.write_video(motion, out_file, fps=fps, width=width or 640, height=height or 480,
                                    robot=opened.robot_name,
-                                   progress=lambda done, total: progress.update(task, completed=done, total=total))
-    err.print(f"Wrote {count} frames of clip {index} ({motion.name}) to {out_file}", highlight=False)
+                                   progress=lambda done, total: progress.update(done, total, what="rendering"))
+    err.print(f"Wrote {counted(count, 'frame')} of clip {index} ({motion.name}) to {out_file}", highlight=False)
 
 
 def _show_human(human: Corpus, index: int, out_file: Path, robot_store: Path | None, *, frames: int, width: int,
@@ -487,12 +507,15 @@ def _show_human(human: Corpus, index: int, out_file: Path, robot_store: Path | N
               help="Resample to this rate [default: the format's (50 beyondmimic_npz, 30 unitree_csv), else each "
                    "clip's own].")
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path, file_okay=False),
-              help="The folder to write; an earlier export there is replaced once the new one is complete.")
+              help="The folder to write; an earlier export of the same format, selection and store there is "
+                   "replaced once the new one is complete.")
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="A write option of the format, e.g. --set layout=beyondmimic for beyondmimic_npz; repeatable.")
+@click.option("--force", is_flag=True, help="Replace the export --out holds even when it is another one (another "
+                                            "format, selection or store).")
 @json_option
 def corpus_export(store: Path, format_name: str, selection: str | None, fps: float | None, out_dir: Path,
-                  settings: tuple[str, ...], json_: bool) -> None:
+                  settings: tuple[str, ...], force: bool, json_: bool) -> None:
     """Export clips of a store as the files a tracker reads: one file per clip, export.json (format, quaternion
     order, joint and body names, one entry per clip), and motions.yaml (TWIST2's library index) for gmr_pkl."""
     from limmt.stages.export import export_clips
@@ -500,13 +523,14 @@ def corpus_export(store: Path, format_name: str, selection: str | None, fps: flo
 
     registry = get_registry()
     options: dict[str, Any] = {**({} if fps is None else {"fps": fps}), **parse_settings(settings)}
-    with progress_bar("[bold]Exporting") as progress:
-        task = progress.add_task("", total=None)
+    with progress_bar("export", "clips") as progress:
         # "Stage I kept" is the default scorer's keep column: this command has no --scorer.
         run = export_clips(_open(store), format_name, out_dir, selection=selection,
                            keep=scorer_roles(registry)["keep"], options=options, registry=registry,
-                           on_progress=lambda done, total: progress.update(task, completed=done, total=total))
+                           on_progress=lambda done, total: progress.update(done, total), force=force)
     if json_:
         print_json(run.to_json())
     else:
-        err.print(f"Exported {run.clips} clips as {run.format} to {run.out} in {run.seconds:.1f} s", highlight=False)
+        err.print(f"Exported {counted(run.clips, 'clip')} as {run.format} to {run.out} in {run.seconds:.1f} s",
+                  highlight=False)
+

@@ -5,10 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
-from rich.progress import TextColumn
 from rich.table import Table
 
-from limmt.cli.common import err, figure, json_option, out, print_json, progress_bar, scorer_option
+from limmt.cli.common import counted, err, figure, json_option, print_json, print_table, progress_bar, scorer_option
 from limmt.plugins import get_registry
 
 
@@ -42,15 +41,13 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
     stage_keys = set(EmbedSection.model_fields)
     embedder = make_embedder(registry, block.model_dump(exclude=stage_keys) if block else None, corpus.robot)
     trained_on = split or (block.split if block else "train") or "all"
-    with progress_bar("[bold]{task.description}", TextColumn("{task.fields[loss]}")) as progress:
-        task = progress.add_task(f"Training ({embedder.name})", total=None, loss="")
+    with progress_bar("embed") as progress:
 
-        def fitting(stage: str, done: int, total: int, loss: float | None) -> None:
-            progress.update(task, description=f"Training ({embedder.name}): {stage}", completed=done, total=total,
-                            loss="" if loss is None else f"loss {loss:.4g}")
+        def fitting(stage: str, done: int, total: int, loss: float | None, unit: str = "steps") -> None:
+            progress.update(done, total, what=stage, unit=unit, note="" if loss is None else f"loss {loss:.4g}")
 
         def embedding(done: int, total: int) -> None:
-            progress.update(task, description=f"Embedding ({embedder.name})", completed=done, total=total, loss="")
+            progress.update(done, total, what="embedding", unit="clips")
 
         run = embed_corpus(corpus, embedder, roles, model=model, retrain=retrain,
                            split=None if trained_on == "all" else trained_on, on_fit_progress=fitting,
@@ -60,12 +57,11 @@ def embed(store: Path, config_file: Path | None, model: Path | None, retrain: bo
         print_json(summary)
         return
     action = "trained on" if run.trained else "loaded (trained on"
-    err.print(f"Embedded {run.clips:,} clips into {run.column} in {run.embed_seconds:.1f} s; model {action} "
-              f"{run.trained_on:,} kept {trained_on} clips{'' if run.trained else ')'} in {run.fit_seconds:.1f} s: "
-              f"{run.model}",
-              highlight=False)
+    err.print(f"Embedded {counted(run.clips, 'clip')} into {run.column} in {run.embed_seconds:.1f} s; model {action} "
+              f"{counted(run.trained_on, f'kept {trained_on} clip')}{'' if run.trained else ')'} in "
+              f"{run.fit_seconds:.1f} s: {run.model}", highlight=False)
     table = Table(show_header=False, box=None)
     for label, value in {**run.fit, **summary["embedding"]}.items():
         table.add_row(label.replace("_", " "), figure(value))
-    out.print(table)
+    print_table(table)
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from limmt.cli.common import err, print_json, scorer_option
+from limmt.cli.common import err, print_json, progress_bar, scorer_option
 from limmt.plugins import get_registry
 
 
@@ -19,7 +19,9 @@ from limmt.plugins import get_registry
 @click.option("json_", "--json", is_flag=True, help="Print the summary on stdout as well.")
 def report(run: Path, out_file: Path | None, scorer_name: str, json_: bool) -> None:
     """Write an HTML report of RUN, a run directory of `limmt apply` (it holds limmt.lock) or a corpus store: Stage I
-    counts, drop reasons and score distributions, the embedding and each selection, with its JSON summary beside it."""
+    counts, drop reasons and score distributions, the embedding and each selection, with its JSON summary beside it
+    and its figures in a folder beside it (report.figures/), from which the next report reuses those whose inputs
+    did not change."""
     from limmt.formats.corpus import Corpus
     from limmt.pipeline.lock import locate_run
     from limmt.report.page import build_report
@@ -30,7 +32,9 @@ def report(run: Path, out_file: Path | None, scorer_name: str, json_: bool) -> N
     corpus = Corpus.open(store)
     # A store Stage I has not scored yet gets the scorer's defaults: the report shows the rest, noting what to run.
     scorer = stored_scorer(get_registry(), corpus, scorer_name, or_defaults=True)
-    summary = build_report(corpus, out_file, scorer=scorer, lock=lock)
+    with progress_bar("report", "sections") as progress:
+        summary = build_report(corpus, out_file, scorer=scorer, lock=lock, cache_figures=True,
+                               on_progress=lambda done, total, heading: progress.update(done, total, what=heading))
     err.print(f"Wrote {out_file} (summary: {out_file.with_suffix('.json')})", highlight=False)
     if json_:
         print_json(summary)

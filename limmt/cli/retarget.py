@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import click
-from rich.progress import TextColumn
 from rich.table import Table
 
-from limmt.cli.common import err, executor_options, json_option, out, print_json, progress_bar
+from limmt.cli.common import counted, err, executor_options, json_option, print_json, print_table, progress_bar
 
 
 @click.command("retarget")
@@ -36,15 +34,12 @@ def retarget(human_store: Path, robot_name: str, store: Path, fps: float, worker
     from limmt.robot.spec import load_robot
 
     human = Corpus.open(human_store)
-    started = time.perf_counter()
     with make_executor(executor_kind or "local", workers=workers, address=address) as executor, progress_bar(
-            "[bold]Retargeting", TextColumn("clips"), TextColumn("{task.fields[rate]}")) as progress:
-        task = progress.add_task("", total=None, rate="")
+            "retarget", "source frames") as progress:
 
         def advance(clips: int, frames: int, total_clips: int, total_frames: int) -> None:
-            elapsed = time.perf_counter() - started
-            rate = f"{frames / elapsed:,.0f} frames/s" if frames and elapsed > 0 else ""
-            progress.update(task, completed=clips, total=total_clips, rate=rate)
+            # Counted in frames, not clips: clips differ in length by orders of magnitude, and so would the ETA.
+            progress.update(frames, total_frames, note=f"{clips:,}/{total_clips:,} clips")
 
         try:
             run = retarget_corpus(human, store, load_robot(robot_name), executor, config=RetargetConfig(fps=fps),
@@ -59,17 +54,15 @@ def retarget(human_store: Path, robot_name: str, store: Path, fps: float, worker
         print_json(summary)
     else:
         rate = f", {run.source_frames / run.seconds:,.0f} source frames/s" if run.seconds else ""
-        err.print(f"Retargeted {run.retargeted} clips ({run.frames:,} robot frames) in {run.seconds:.1f} s on "
-                  f"{run.workers} worker(s){rate}" + (f"; {run.resumed} from the interrupted run" if run.resumed
-                                                      else ""), highlight=False)
+        err.print(f"Retargeted {counted(run.retargeted, 'clip')} ({counted(run.frames, 'robot frame')}) in "
+                  f"{run.seconds:.1f} s on {counted(run.workers, 'worker')}{rate}"
+                  + (f"; {run.resumed:,} from the interrupted run" if run.resumed else ""), highlight=False)
         table = Table(title="retarget quality", title_justify="left")
         for header in ("figure", "unit", "p50", "p90", "max"):
-            # Names whole: a narrow terminal folds the unit column rather than cut `self_penetration_share`.
-            table.add_column(header, justify="left" if header in ("figure", "unit") else "right",
-                             no_wrap=header == "figure")
+            table.add_column(header, justify="left" if header in ("figure", "unit") else "right")
         for figure, row in summary["quality"].items():
             table.add_row(figure, row["unit"], *(f"{row[k]:.4g}" for k in ("p50", "p90", "max")))
-        out.print(table)
+        print_table(table)
         for file, name, reason in run.failures:
             err.print(f"[red]failed[/red] {file} ({name}): {reason}", highlight=False)
     if run.failures:

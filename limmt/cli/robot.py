@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 from rich.table import Table
 
-from limmt.cli.common import ListingGroup, json_option, out, print_json
+from limmt.cli.common import ListingGroup, json_option, out, print_json, print_table
 
 
 @click.group(cls=ListingGroup)
@@ -50,6 +50,6 @@ def robot_info(name: str, variant: str | None, json_: bool) -> None:
     for j in info["joints"]:
         table.add_row(j["name"], f"{j['range'][0]:+.3f} .. {j['range'][1]:+.3f}", f"{j['velocity_limit']:g}",
                       f"{j['effort_limit']:g}")
-    out.print(table)
+    print_table(table)
     out.print("feet: " + ", ".join(f"{side} ({foot['body']})" for side, foot in info["feet"].items()),
               highlight=False)

@@ -7,10 +7,9 @@ from pathlib import Path
 from typing import Any
 
 import click
-from rich.progress import TextColumn
-from rich.table import Table
+from rich.table import Column, Table
 
-from limmt.cli.common import err, executor_options, json_option, out, print_json, progress_bar
+from limmt.cli.common import counted, err, executor_options, json_option, print_json, print_table, progress_bar
 from limmt.plugins import get_registry
 
 
@@ -44,11 +43,11 @@ def score(store: Path, config_file: Path | None, workers: int | None, executor_k
         err.print(f"Discarding the checkpoint of an interrupted run ({checkpoint_path(store, scorer.name)}); "
                   f"--resume continues it instead", highlight=False)
     with make_executor(executor_kind or "local", workers=workers, address=address) as executor, progress_bar(
-            f"[bold]Scoring ({scorer.name})", TextColumn("clips")) as progress:
-        task = progress.add_task("", total=None)
+            f"score ({scorer.name})", "frames") as progress:
 
         def advance(clips: int, frames: int, total_clips: int, total_frames: int) -> None:
-            progress.update(task, completed=clips, total=total_clips)
+            # Counted in frames, not clips: clips differ in length by orders of magnitude, and so would the ETA.
+            progress.update(frames, total_frames, note=f"{clips:,}/{total_clips:,} clips")
 
         try:
             run = score_corpus(corpus, scorer, executor, resume=resume, force=force, on_progress=advance)
@@ -64,8 +63,8 @@ def score(store: Path, config_file: Path | None, workers: int | None, executor_k
         print_json(summary)
         return
     rate = f", {run.frames / run.seconds:,.0f} frames/s" if run.frames and run.seconds else ""
-    err.print(f"Scored {run.scored} clips ({run.frames:,} frames) in {run.seconds:.1f} s on {run.workers} "
-              f"worker(s){rate}; {run.reused} reused", highlight=False)
+    err.print(f"Scored {counted(run.scored, 'clip')} ({counted(run.frames, 'frame')}) in {run.seconds:.1f} s on "
+              f"{counted(run.workers, 'worker')}{rate}; {run.reused:,} reused", highlight=False)
     _print_score_summary(summary)
 
 
@@ -74,19 +73,19 @@ def _print_score_summary(summary: dict[str, Any]) -> None:
     counts = Table(show_header=False, box=None, title="clips", title_justify="left")
     for label, number in summary["counts"].items():
         counts.add_row(label, f"{number:,}")
-    out.print(counts)
+    print_table(counts)
     if summary["terms"]:
-        terms = Table(title="penalty terms", title_justify="left")
-        for header in summary["terms"][0]:
-            terms.add_column(header, justify="left" if header in ("term", "unit") else "right",
-                             no_wrap=header == "term")
+        # A term's column path (scores/<scorer>/<term>, `corpus ls`'s column of that name) is left to --json, so
+        # that the figures fit beside the name and unit.
+        headers = [header for header in summary["terms"][0] if header != "column"]
+        terms = Table(*(Column(header, justify="left" if header in ("term", "unit") else "right")
+                        for header in headers), title="penalty terms", title_justify="left")
         for row in summary["terms"]:
-            terms.add_row(*(f"{v:.3g}" if isinstance(v, float) else str(v) for v in row.values()))
-        out.print(terms)
+            terms.add_row(*("-" if row[h] is None else f"{row[h]:.3g}" if isinstance(row[h], float) else str(row[h])
+                            for h in headers))
+        print_table(terms)
     if summary["worst"]:
-        worst = Table(title="worst clips", title_justify="left")
-        for header in summary["worst"][0]:
-            worst.add_column(header, overflow="fold")
+        worst = Table(*summary["worst"][0], title="worst clips", title_justify="left")
         for row in summary["worst"]:
             worst.add_row(*(f"{v:.1f}" if isinstance(v, float) else str(v) for v in row.values()))
-        out.print(worst)
+        print_table(worst)

@@ -9,7 +9,7 @@ from typing import Any
 import click
 from rich.table import Table
 
-from limmt.cli.common import err, json_option, out, parse_settings, print_json, scorer_option
+from limmt.cli.common import counted, err, json_option, parse_settings, print_json, print_table, scorer_option
 from limmt.errors import LimmtError
 from limmt.plugins import get_registry
 
@@ -84,13 +84,15 @@ def _print_selection(report: dict[str, Any]) -> None:
     sized = (f" (ARS: d_eff {ars['d_eff']}/{ars['dimension']}, EDR {ars['edr']:.2f}, ratio {ars['ratio']:.3f})"
              if ars else "")
     split = f" {report['split']}" if report["split"] is not None else ""
-    err.print(f"selections/{report['selection']}: {report['chosen']:,} of {report['candidates']:,} candidates "
+    err.print(f"selections/{report['selection']}: {report['chosen']:,} of {counted(report['candidates'], 'candidate')} "
               f"({report['pool']}{split} clips) by {report['sampler']}{sized}", highlight=False)
+    if report["small_sample"]:
+        err.print(f"[yellow]warning[/yellow]: {report['small_sample']}", highlight=False)
     if (exclusion := report["exclusion"]) is not None:
         unmatched = (f"; {exclusion['unmatched']:,} name no clip, e.g. {', '.join(exclusion['unmatched_first'][:3])}"
                      if exclusion["unmatched"] else "")
-        err.print(f"excluded {exclusion['excluded']:,} clips named in {exclusion['names_file']} "
-                  f"({exclusion['entries']:,} names{unmatched})", highlight=False)
+        err.print(f"excluded {counted(exclusion['excluded'], 'clip')} named in {exclusion['names_file']} "
+                  f"({counted(exclusion['entries'], 'name')}{unmatched})", highlight=False)
     for key in [k for k in report if k.startswith("by_")]:
         table = Table(title=key.replace("_", " "), title_justify="left")
         for header in ("", "chosen", "candidates", "share chosen"):
@@ -98,11 +100,11 @@ def _print_selection(report: dict[str, Any]) -> None:
         for value, row in report[key].items():
             table.add_row(str(value), f"{row['chosen']:,}", f"{row['candidates']:,}",
                           f"{row['chosen'] / row['candidates']:.1%}")
-        out.print(table)
+        print_table(table)
     table = Table(title="chosen vs candidates", title_justify="left")
     for header in ("", *report["complexity"]["chosen"]):  # the percentiles the summary gives
         table.add_column(header, justify="left" if not header else "right")
     for label in [k for k in ("complexity", "score") if k in report]:
         for group in ("chosen", "candidates"):
             table.add_row(f"{label} ({group})", *(f"{v:.4g}" for v in report[label][group].values()))
-    out.print(table)
+    print_table(table)

@@ -9,13 +9,15 @@ from typing import Any
 import click
 from rich.table import Table
 
-from limmt.cli.common import err, json_option, out, parse_settings, print_json
+from limmt.cli.common import counted, err, json_option, out, parse_settings, print_json, print_table, progress_bar
 from limmt.plugins import get_registry
 
 
 @click.command("track")
 @click.argument("store", type=click.Path(path_type=Path))
-@click.option("--tracker", "tracker_name", required=True, help="The tracker (`limmt plugins` lists them).")
+@click.option("--tracker", "tracker_name", default="pd-replay", show_default=True,
+              help="The tracker (`limmt plugins` lists them); pd-replay replays the reference open loop in MuJoCo, "
+                   "with --set root_assist=true holding the pelvis to it.")
 @click.option("--selection", help="Train on this stored selection [default: every train-split clip Stage I kept; "
                                   "of an unscored store, every train-split clip].")
 @click.option("--test", metavar="SEL|STORE", help="Evaluate on this selection of STORE, or on the kept clips of "
@@ -49,9 +51,10 @@ def track(store: Path, tracker_name: str, selection: str | None, test: str | Non
     job = prepare_track(registry, store, tracker_name, parse_settings(settings), keep=scorer_roles(registry)["keep"],
                         selection=selection, test=test, split=split, allow_overlap=allow_overlap, seed=seed,
                         rule=rule, workdir=workdir)
-    err.print(f"Tracking with {tracker_name}: training on {len(job.train)} clips ({job.train_by}), evaluating on "
-              f"{len(job.test)} clips ({job.test_by}), in {job.workdir}", highlight=False)
-    run = job.run()
+    err.print(f"Tracking with {tracker_name}: training on {counted(len(job.train), 'clip')} ({job.train_by}), "
+              f"evaluating on {counted(len(job.test), 'clip')} ({job.test_by}), in {job.workdir}", highlight=False)
+    with progress_bar("track") as progress:
+        run = job.run(lambda stage, done, total, unit="steps": progress.update(done, total, what=stage, unit=unit))
     report = json.loads(run.results.read_text())  # what the results file holds, errors over no frames as null
     if json_:
         print_json(report)
@@ -61,18 +64,33 @@ def track(store: Path, tracker_name: str, selection: str | None, test: str | Non
 
 def _print_tracking(report: dict[str, Any]) -> None:
     """The per-clip table and the aggregate of ``limmt track``'s results (one seed)."""
+    from limmt.plugins.builtin.trackers import ASSIST_KEYS
+
     def figure(value: float | None, digits: int) -> str:
         return "-" if value is None else f"{value:.{digits}f}"  # None: no frame to average (e.g. none succeeded)
 
     (seed,) = report["seeds"]
-    table = Table(title=f"{report['tracker']} on {report['test_clips']} test clips", title_justify="left")
-    for header in ("clip", "frames", "tracked", "failed", "MPJPE rad", "MPKPE mm", "MPKPE local mm"):
+    table = Table(title=f"{report['tracker']} on {counted(report['test_clips'], 'test clip')}", title_justify="left")
+    # pd-replay's root assistance (Rollout.info): the virtual wrench on the pelvis, time mean and maximum.
+    assisted = [row["info"] for row in seed["clips"] if row.get("info", {}).get("root_assist")]
+    headers = ("clip", "frames", "tracked", "failed", "MPJPE rad", "MPKPE mm", "MPKPE local mm",
+               *(("assist force N", "assist torque N·m") if assisted else ()))
+    for header in headers:
         table.add_column(header, justify="left" if header == "clip" else "right")
     for row in seed["clips"]:
         failed = f"at {row['failure_frame']}" if row["failed"] else "no"
+        info = row.get("info", {})
+        # ASSIST_KEYS: force mean, force max, torque mean, torque max.
+        assist = [f"{figure(info.get(mean), 1)} / {figure(info.get(most), 1)}"
+                  for mean, most in (ASSIST_KEYS[:2], ASSIST_KEYS[2:])] if assisted else []
         table.add_row(row["clip"], str(row["frames"]), str(row["tracked"]), failed, figure(row["mpjpe"], 4),
-                      figure(row["mpkpe_global"], 1), figure(row["mpkpe_local"], 1))
-    out.print(table)
+                      figure(row["mpkpe_global"], 1), figure(row["mpkpe_local"], 1), *assist)
+    print_table(table)
+    if assisted:
+        weight = assisted[0].get("robot_weight_n")
+        out.print(f"root assistance was on: a virtual force and torque on the pelvis held it to the reference "
+                  f"(mean / max over each rollout; the robot weighs {figure(weight, 0)} N), so these clips were not "
+                  f"tracked by the robot's motors alone", highlight=False)
     total = seed["aggregate"]
     out.print(f"SR {total['success_rate']:.3f} ({total['successes']}/{total['clips']}; termination rule "
               f"{report['rule']}, threshold {report['threshold_m']:g} m)", highlight=False)

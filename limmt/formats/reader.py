@@ -103,13 +103,15 @@ class CorpusReading(CorpusMetadata):
         derived (N,) column, sorted by path (e.g. a scorer's score). Each is (n,), n = min(limit, N);
         (N, D) columns (embeddings) and columns covering fewer clips than the store are left out."""
         count = self.n_clips if limit is None else min(limit, self.n_clips)
+        return {name: (self.read_column(name) if "/" in name else self.clip_column(name))[:count]
+                for name in self.scalar_column_names()}
+
+    def scalar_column_names(self) -> list[str]:
+        """The columns :meth:`scalar_columns` gives, in its order: clip table columns bare, derived ones by path."""
         listed = dict.fromkeys((*LISTED[self.kind], *(SEGMENT_COLUMNS if self.is_segments else ()),
                                 *(MIRROR_COLUMNS if self.is_mirrored else ())))
-        fields = {name: self.clip_column(name)[:count] for name in listed}
-        for column in self.columns():
-            if len(column.shape) == 1 and column.shape[0] == self.n_clips:
-                fields[column.path] = self.read_column(column.path)[:count]
-        return fields
+        return [*listed, *(column.path for column in self.columns()
+                           if len(column.shape) == 1 and column.shape[0] == self.n_clips)]
 
     def _forget_columns(self) -> None:
         self._columns.clear()

@@ -2,19 +2,23 @@
 
 An expression is a condition on each clip, e.g. ``source == "amass" and split == "train"``,
 ``scores/physics/s_phy >= 95 and not labels/flagged``, ``length > 300 or fps == 120``,
-``labels/behaviour in ("walk", "turn")``, ``0.5 < height <= 2``. Names are columns:
+``labels/behaviour in ("walk", "turn")``, ``0.5 < height <= 2``, ``keep == false and s_phy < 95``. Names are
+columns:
 
 - the clip table's one-value columns, bare (``clip_id``, ``name``, ``source``, ``split``, ``file``, ``fps``,
   ``start``, ``length``, ``missing_joints``; a human store's ``height`` and ``gender``; a segment store's ``parent``
-  and ``parent_start``);
-- derived (N,) columns by their path as written, slashes and all (``scores/physics/s_phy``).
+  and ``parent_start``; a mirror store's ``mirrored`` and ``parent``);
+- derived (N,) columns by their path as written, slashes and all (``scores/physics/s_phy``);
+- ``selections/<name>``: true for the clips of that selection;
+- or any of these by a shorter ending, in whole parts, that no other column ends with (``s_phy``, ``physics/s_phy``;
+  see :class:`ColumnNames`).
 
 The grammar is Python's, cut down to: ``and``, ``or``, ``not``, comparisons (``== != < <= > >=``, chained as in
 Python, and ``in`` / ``not in`` with a tuple or list of constants), unary minus, parentheses, column names and
-constants (strings, numbers, ``True``, ``False``). Anything else (calls, attributes, subscripts, arithmetic) is an
-error. The expression is parsed with :mod:`ast` and walked here; it is never evaluated by Python. Column paths are
-swapped for placeholder names before parsing, outside string literals only, so ``/`` never reaches the parser as a
-division.
+constants (strings, numbers, ``True``/``true``, ``False``/``false``). Anything else (calls, attributes, subscripts,
+arithmetic) is an error. The expression is parsed with :mod:`ast` and walked here; it is never evaluated by Python.
+Column names other than the clip table's are swapped for placeholder names before parsing, outside string literals
+only, so ``/`` never reaches the parser as a division.
 
 Comparisons follow numpy: NaN (a human clip's unknown height) compares false to everything. ``not``, ``and`` and
 ``or`` take conditions or boolean columns; a number or string column there is an error that says to compare it.
@@ -23,7 +27,9 @@ Comparisons follow numpy: NaN (a human clip's unknown height) compares false to 
 from __future__ import annotations
 
 import ast
+import keyword
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,25 +47,95 @@ _BLANKS = str.maketrans("\n\r\t", "   ")
 """Line breaks and tabs read as spaces: an expression is one line, and its caret lines up under it."""
 _ALLOWED = ("comparisons (== != < <= > >=, in / not in (constants...)), and, or, not, unary minus, parentheses, "
             "column names and constants")
+_BOOLEANS = {"true": True, "false": False}
+"""Lower-case booleans, as a shell user writes them."""
+_SHORT_NAME = re.compile(r"[A-Za-z_][\w.=-]*(?:/[\w.=-]+)*")
+"""What a shorter name of a column must look like: it starts with a letter or _, so ``95`` stays a number."""
+
+
+class ColumnNames:
+    """The names that pick one of ``paths`` (column paths such as ``scores/physics/s_phy``): each path itself, and
+    each shorter ending of it in whole parts (``physics/s_phy``, ``s_phy``) that no other path ends with, starts with
+    a letter or _ and is no keyword of the language. A path is its own name even where another path ends with it
+    (``name`` and ``selections/name``)."""
+
+    def __init__(self, paths: Sequence[str]) -> None:
+        self.paths = tuple(paths)
+        self._endings: dict[str, list[str]] = {}  # ending -> the paths that end with it
+        for path in self.paths:
+            parts = path.split("/")
+            for count in range(1, len(parts) + 1):
+                self._endings.setdefault("/".join(parts[-count:]), []).append(path)
+        # name -> the path it picks
+        self.names = {ending: owners[0] for ending, owners in self._endings.items()
+                      if len(owners) == 1 and _SHORT_NAME.fullmatch(ending) and not keyword.iskeyword(ending)
+                      and ending not in _BOOLEANS}
+        self.names.update({path: path for path in self.paths})
+
+    def short(self, path: str) -> str:
+        """The shortest name of ``path`` (one of :attr:`paths`): its last part unless another path ends with it."""
+        parts = path.split("/")
+        endings = ("/".join(parts[-count:]) for count in range(1, len(parts) + 1))
+        return next(ending for ending in endings if self.names.get(ending) == path)
+
+    def resolve(self, name: str) -> str:
+        """The path ``name`` picks.
+
+        Raises:
+            LimmtError: :meth:`problem`'s message when it picks none.
+        """
+        if name not in self.names:
+            raise LimmtError(self.problem(name))
+        return self.names[name]
+
+    def problem(self, name: str) -> str:
+        """Why ``name`` picks no column: the paths it could be, or, for a name no path ends with, every path."""
+        owners = self._endings.get(name, [])
+        if len(owners) > 1:
+            return f"column {name!r} is ambiguous: {' or '.join(owners)}"
+        return f"unknown column {name!r}; columns: {', '.join(self.paths)}"
 
 
 @dataclass(frozen=True)
-class _Columns:
-    """The columns an expression may name, and the derived ones it may not, with why."""
+class WhereColumns:
+    """The columns an expression on a store may name (see the module), and the derived ones it may not, with why."""
 
     clip: tuple[str, ...]  # one-value clips/ columns
     derived: tuple[str, ...]  # (N,) derived columns that cover every clip
+    selections: tuple[str, ...]  # selections/<name>
     unusable: dict[str, str]  # path -> why: (N, D) columns, columns covering fewer clips
+    names: ColumnNames
 
-    def listing(self) -> str:
-        return ", ".join([*self.clip, *self.derived])
+    def read(self, corpus: Corpus, path: str) -> np.ndarray:
+        """The (N,) values of the column at ``path`` (one of :attr:`names`' paths); a selection's as booleans."""
+        if path in self.selections:
+            member = np.zeros(corpus.n_clips, dtype=bool)
+            member[corpus.read_selection(path.removeprefix("selections/"))] = True
+            return member
+        return corpus.read_column(path) if path in self.derived else corpus.clip_column(path)
 
 
 def where_columns(corpus: Corpus) -> list[str]:
-    """The columns a ``--where`` expression on ``corpus`` may name: the clip table's one-value columns, then the
-    derived (N,) columns covering every clip, sorted."""
-    columns = _columns(corpus)
-    return [*columns.clip, *columns.derived]
+    """The paths of the columns a ``--where`` expression on ``corpus`` may name (see :func:`columns_of`)."""
+    return list(columns_of(corpus).names.paths)
+
+
+def columns_of(corpus: Corpus) -> WhereColumns:
+    """The columns a ``--where`` expression on ``corpus`` may name: the clip table's one-value columns, the derived
+    (N,) columns covering every clip (sorted), then the selections (sorted), with their names."""
+    clip = tuple(name for name, (_, row) in clip_columns(corpus.kind, segments=corpus.is_segments,
+                                                         mirrored=corpus.is_mirrored).items() if not row)
+    derived, unusable = [], {}
+    for info in corpus.columns():
+        if len(info.shape) != 1:
+            unusable[info.path] = f"{info.path} has rows of {info.shape[1:]} values; --where takes (N,) columns"
+        elif info.shape[0] != corpus.n_clips:
+            unusable[info.path] = (f"{info.path} covers {info.shape[0]} of {corpus.n_clips} clips (clips were added "
+                                   f"after it was computed)")
+        else:
+            derived.append(info.path)
+    selections = tuple(f"selections/{info.name}" for info in corpus.selections())
+    return WhereColumns(clip, tuple(derived), selections, unusable, ColumnNames((*clip, *derived, *selections)))
 
 
 def clips_where(corpus: Corpus, expr: str) -> np.ndarray:
@@ -67,10 +143,11 @@ def clips_where(corpus: Corpus, expr: str) -> np.ndarray:
 
     Raises:
         LimmtError: bad syntax (with the expression and a caret under the fault), something outside the language,
-            an unknown column (listing the available ones), or a comparison of strings with numbers.
+            an unknown or ambiguous column (listing the available ones or the candidates), or a comparison of
+            strings with numbers.
     """
     expr = expr.translate(_BLANKS)
-    columns = _columns(corpus)
+    columns = columns_of(corpus)
     text, origin, placeholders = _substitute(expr, columns)
     try:
         tree = ast.parse(text, mode="eval")
@@ -85,27 +162,14 @@ def clips_where(corpus: Corpus, expr: str) -> np.ndarray:
     return np.flatnonzero(np.broadcast_to(mask, (corpus.n_clips,))).astype(np.int64)
 
 
-def _columns(corpus: Corpus) -> _Columns:
-    clip = tuple(name for name, (_, row) in clip_columns(corpus.kind, segments=corpus.is_segments).items() if not row)
-    derived, unusable = [], {}
-    for info in corpus.columns():
-        if len(info.shape) != 1:
-            unusable[info.path] = f"{info.path} has rows of {info.shape[1:]} values; --where takes (N,) columns"
-        elif info.shape[0] != corpus.n_clips:
-            unusable[info.path] = (f"{info.path} covers {info.shape[0]} of {corpus.n_clips} clips (clips were added "
-                                   f"after it was computed)")
-        else:
-            derived.append(info.path)
-    return _Columns(clip, tuple(derived), unusable)
+def _substitute(expr: str, columns: WhereColumns) -> tuple[str, list[int], dict[str, str]]:
+    """``expr`` with each column name outside string literals, but the clip table's bare ones, swapped for a
+    placeholder name; for each character of the result, its position in ``expr``; and placeholder -> the name as
+    written.
 
-
-def _substitute(expr: str, columns: _Columns) -> tuple[str, list[int], dict[str, str]]:
-    """``expr`` with each column path outside string literals swapped for a placeholder name; for each character of
-    the result, its position in ``expr``; and placeholder -> path.
-
-    Known paths are matched longest first (a path's parts may hold ``.``, ``-`` and ``=``); anything else written as
-    a path is an unknown column."""
-    known = sorted(columns.derived, key=len, reverse=True)
+    Known names are matched longest first (a path's parts may hold ``.``, ``-`` and ``=``); anything else written as
+    a path is an unknown or ambiguous column."""
+    known = sorted(set(columns.names.names) - set(columns.clip), key=len, reverse=True)
     known_pattern = re.compile("|".join(rf"(?<![\w./]){re.escape(path)}(?![\w/])" for path in known)) if known else None
     out: list[str] = []
     origin: list[int] = []
@@ -131,7 +195,7 @@ def _substitute(expr: str, columns: _Columns) -> tuple[str, list[int], dict[str,
     def unknown(segment: str, at: int) -> None:
         hit = _PATH.search(segment)
         if hit:
-            why = columns.unusable.get(hit.group(), f"unknown column {hit.group()!r}; columns: {columns.listing()}")
+            why = columns.unusable.get(hit.group()) or columns.names.problem(hit.group())
             raise _located(expr, at + hit.start(), why)
 
     position = 0
@@ -153,10 +217,10 @@ class _Evaluator:
     constants."""
 
     def __init__(self, corpus: Corpus, expr: str, origin: list[int], placeholders: dict[str, str],
-                 columns: _Columns) -> None:
+                 columns: WhereColumns) -> None:
         self.corpus, self.expr, self.origin = corpus, expr, origin
         self.placeholders, self.columns = placeholders, columns
-        self.read: dict[str, np.ndarray] = {}  # derived columns read so far
+        self.read: dict[str, np.ndarray] = {}  # columns read so far, by path
 
     def fail(self, node: ast.AST, message: str) -> LimmtError:
         offset = getattr(node, "col_offset", 0)
@@ -209,15 +273,16 @@ class _Evaluator:
             return np.str_(node.value)
         raise self.fail(node, f"the constant {node.value!r} is not allowed; use strings, numbers, True or False")
 
-    def column(self, node: ast.Name) -> np.ndarray:
-        path = self.placeholders.get(node.id, node.id)
-        if path in self.columns.derived:
+    def column(self, node: ast.Name) -> np.ndarray | np.bool_:
+        written = self.placeholders.get(node.id, node.id)
+        path = self.columns.names.names.get(written)
+        if path is not None:
             if path not in self.read:
-                self.read[path] = self.corpus.read_column(path)
+                self.read[path] = self.columns.read(self.corpus, path)
             return self.read[path]
-        if path in self.columns.clip:
-            return self.corpus.clip_column(path)
-        raise self.fail(node, f"unknown column {path!r}; columns: {self.columns.listing()}")
+        if written in _BOOLEANS:
+            return np.bool_(_BOOLEANS[written])
+        raise self.fail(node, self.columns.names.problem(written))
 
     def compare(self, node: ast.Compare) -> np.ndarray | np.bool_:
         result: np.ndarray | np.bool_ = np.True_

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from limmt.errors import LimmtError, UnknownChoiceError
+from limmt.errors import LimmtError, StepError, UnknownChoiceError
 from limmt.formats.corpus import Corpus
 from limmt.formats.lock import WriterLock
 from limmt.formats.producer import config_hash
@@ -164,6 +164,11 @@ def _execute(run: Run, runs: list[Run], ctx: Context, from_step: str | None, for
             except BaseException as error:
                 run.lock["stages"][step.name].update(status="failed", error=f"{type(error).__name__}: {error}")
                 write_lock(run)
+                if isinstance(error, LimmtError):
+                    raise StepError(step.name, error) from error
+                # Anything else keeps its type (the command line words a refused write by its errno); the note names
+                # the step wherever the error is shown whole.
+                error.add_note(f"in step {step.name} of limmt apply")
                 raise
             record.update(status="done", action=action, outputs=outputs,
                           seconds=round(time.perf_counter() - started, 3),
@@ -201,7 +206,9 @@ def apply(spec_path: str | Path, *, run_dir: Path | None = None, force: bool = F
     Raises:
         CorpusLockedError: another apply is running in the run directory.
         SpecError: the spec has problems (all of them, located).
-        LimmtError: a stage cannot run (missing inputs, bad files); finished steps are kept.
+        LimmtError: a stage cannot run (missing inputs); finished steps are kept.
+        StepError: a step stopped on a ``LimmtError`` (bad files, an export folder holding another export), named
+            in the message; finished steps are kept. Another exception of a step carries a note naming the step.
     """
     from limmt.pipeline.spec import load_spec
 

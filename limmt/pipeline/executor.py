@@ -26,6 +26,7 @@ from typing import Any, ClassVar, Literal, TypeVar
 from pydantic import BaseModel, ConfigDict, Field
 
 from limmt.errors import LimmtError, UnknownChoiceError
+from limmt.pipeline import EXECUTORS
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -170,8 +171,6 @@ class DaskExecutorSpec(BaseModel):
     type: Literal["dask"]
     address: str = Field(description="the scheduler, e.g. tcp://10.0.0.5:8786")
 
-
-EXECUTORS = ("inline", "local", "dask")
 
 
 def make_executor(kind: str = "local", *, workers: int | None = None, address: str | None = None) -> Executor:

@@ -104,6 +104,8 @@ class Export(_Strict):
     type: str
     out: Path | None = Field(default=None, description="the folder, relative to the run directory")
     selection: str | None = Field(default=None, description="a name under select:; default: every kept clip")
+    force: bool = Field(default=False, description="replace another export (another format, selection or store) the "
+                                                   "folder holds; one of the same is replaced anyway, as an update")
 
     @property
     def folder(self) -> Path:
@@ -264,6 +266,18 @@ class Spec(_Strict):
     def _one_segmentation(cls, value: list[BaseModel] | None) -> list[BaseModel] | None:
         if sum(block.type == "segment" for block in value or []) > 1:
             raise _error("transform: a segment store's clips cannot be cut again; keep one 'segment' step")
+        return value
+
+    @field_validator("export")
+    @classmethod
+    def _one_export_per_folder(cls, value: list[Export] | None) -> list[Export] | None:
+        # Two entries writing one folder would replace each other's files on every run.
+        first: dict[Path, int] = {}
+        for index, entry in enumerate(value or []):
+            if entry.folder in first:
+                raise _error(f"export[{index}] writes {entry.folder}, as export[{first[entry.folder]}] does; give one "
+                             f"of them another out")
+            first[entry.folder] = index
         return value
 
     @field_validator("sweep")

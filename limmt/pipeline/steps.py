@@ -13,7 +13,7 @@ from limmt.errors import LimmtError
 from limmt.formats.corpus import Corpus
 from limmt.formats.producer import Producer
 from limmt.pipeline.plan import CORPUS_STAGES, Run, Step, corpus_digest
-from limmt.pipeline.spec import Spec
+from limmt.pipeline.spec import Export, Spec
 from limmt.plugins.registry import Registry
 
 Progress = Callable[[int, int | None, str], None]
@@ -236,7 +236,8 @@ def _embed(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     embedder = make_embedder(ctx.registry, block.model_dump(exclude=set(EmbedSection.model_fields)), corpus.robot)
     result = embed_corpus(corpus, embedder, _roles(run, ctx), retrain=forced,
                           split=block.split,
-                          on_fit_progress=lambda stage, done, total, loss: ctx.tell(done, total, f"training: {stage}"),
+                          on_fit_progress=lambda stage, done, total, loss, unit="steps": ctx.tell(
+                              done, total, f"training: {stage} ({unit})"),
                           on_embed_progress=lambda done, total: ctx.tell(done, total, "embedding clips"))
     corpus.refresh()
     stamp = next(info.producer["config_hash"] for info in corpus.columns() if info.path == result.column)
@@ -260,12 +261,12 @@ def _export(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     from limmt.stages.export import export_clips
 
     entry = run.spec.export[int(step.name.removeprefix("export."))]
-    options = entry.model_dump(exclude={"type", "out", "selection"})
+    options = entry.model_dump(exclude=set(Export.model_fields))  # the format's write options, beside the entry's
     out = run.run_dir / entry.folder
     keep = _roles(run, ctx)["keep"]
     result = export_clips(Corpus.open(run.store), entry.type, out, selection=entry.selection, keep=keep,
                           options=options, registry=ctx.registry,
-                          on_progress=lambda done, total: ctx.tell(done, total, "exporting"))
+                          on_progress=lambda done, total: ctx.tell(done, total, "exporting"), force=entry.force)
     return {"file": str(Path(entry.folder) / "export.json"), "out": str(out), "clips": result.clips}
 
 
@@ -286,7 +287,9 @@ def _track(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     ctx.tell(0, None, f"tracking {name}")
     done = track(ctx.registry, settings, corpus.read_clips(chosen), tested, folder, corpus.robot, seeds=block.seeds,
                  rule=block.rule, labels={"selection": name, "test": test or f"{block.split} split",
-                                          "test_chosen_by": test_by})
+                                          "test_chosen_by": test_by},
+                 on_progress=lambda stage, done, total, unit="steps": ctx.tell(
+                     done, total, f"tracking {name}: {stage} ({unit})"))
     return jsonable({"file": str(done.results.relative_to(run.run_dir)), "learns": done.learns,
                      **{figure: stat.mean for figure, stat in done.summary.items()}})
 
@@ -302,7 +305,9 @@ def _report(run: Run, step: Step, ctx: Context, forced: bool) -> dict[str, Any]:
     done = {**run.lock, "stages": {name: record for name, record in run.lock["stages"].items() if name != step.name}}
     corpus = Corpus.open(run.store)
     scorer = stored_scorer(ctx.registry, corpus, run.spec.score.type, or_defaults=True)  # as `limmt report` reads it
-    build_report(corpus, out, scorer=scorer, title=title, lock=done)
+    build_report(corpus, out, scorer=scorer, title=title, lock=done, cache_figures=True,
+                 on_progress=lambda made, total, heading: ctx.tell(
+                     made, total, f"writing the report: {heading}" if heading else "writing the report"))
     return {"file": str(run.spec.report.out)}
 
 

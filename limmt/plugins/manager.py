@@ -25,11 +25,15 @@ from limmt.plugins.registry import KIND_SINGULAR, KINDS, Component, Registry
 
 ENTRY_POINT_GROUP = "limmt"
 
-DEFAULT_PLUGINS = ("limmt.plugins.builtin.formats", "limmt.plugins.builtin.penalties",
-                   "limmt.plugins.builtin.scorers", "limmt.plugins.builtin.embedders",
-                   "limmt.plugins.builtin.samplers", "limmt.plugins.builtin.command_tracker",
-                   "limmt.plugins.builtin.trackers")
-"""Modules of the built-in plugins, registered exactly as third-party plugins are."""
+BUILTIN_PLUGINS = {"limmt.plugins.builtin.formats": "register_formats",
+                   "limmt.plugins.builtin.penalties": "register_penalties",
+                   "limmt.plugins.builtin.scorers": "register_scorers",
+                   "limmt.plugins.builtin.embedders": "register_embedders",
+                   "limmt.plugins.builtin.samplers": "register_samplers",
+                   "limmt.plugins.builtin.command_tracker": "register_trackers",
+                   "limmt.plugins.builtin.trackers": "register_trackers"}
+"""Modules of the built-in plugins, each with the one hook it implements, registered as third-party plugins are but
+imported when that hook is first called (see :class:`BuiltinPlugin`)."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,24 @@ class PluginFailure:
 
     def __str__(self) -> str:
         return f"plugin {self.plugin!r} ({self.package} {self.version}) failed: {self.error}"
+
+
+class BuiltinPlugin:
+    """A built-in plugin module, imported when its hook is first called. The modules import their components'
+    libraries (MuJoCo, zarr, numpy), and the command line asks the manager for the plugins' commands before it runs
+    or lists any command: registered unimported, built-ins cost ``limmt --help`` nothing."""
+
+    def __init__(self, module: str, hook: str) -> None:
+        self.module = module
+
+        def call(register: hookspecs.Register) -> None:
+            getattr(importlib.import_module(module), hook)(register)
+
+        call.__name__ = hook
+        setattr(self, hook, limmt.hookimpl(call))
+
+    def __repr__(self) -> str:
+        return f"<built-in plugin {self.module}>"
 
 
 class LimmtPluginManager(pluggy.PluginManager):
@@ -134,8 +156,8 @@ def _selected(names: set[str] | None, *candidates: str) -> bool:
 def build_plugin_manager(*, load_entrypoints: bool = True) -> LimmtPluginManager:
     """A manager with the built-in plugins and (unless told not to) the installed entry-point plugins."""
     pm = LimmtPluginManager()
-    for module in DEFAULT_PLUGINS:
-        pm.register(importlib.import_module(module), name=module, package="limmt", version=limmt.__version__)
+    for module, hook in BUILTIN_PLUGINS.items():
+        pm.register(BuiltinPlugin(module, hook), name=module, package="limmt", version=limmt.__version__)
     if not load_entrypoints:
         return pm
     allow = os.environ.get("LIMMT_LOAD_PLUGINS")

@@ -1,13 +1,11 @@
-"""The report's figures, drawn by matplotlib's Agg renderer into PNG data URLs (no display, no files): the score
-histogram, the per-term distributions and the dropped clips' worst windows of Stage I, the embedding in 2-D,
-complexity against distance, the ARS curve, the composition bars, the sweep's tracking curves, and the contact sheets
-of chosen clips (rendered offscreen by :mod:`limmt.report.render`)."""
+"""The report's figures, drawn by matplotlib's Agg renderer (no display): the score histogram, the per-term
+distributions and the dropped clips' worst windows of Stage I, the embedding in 2-D, complexity against distance, the
+ARS curve, the composition bars, the sweep's tracking curves, and the contact sheets of chosen clips (rendered
+offscreen by :mod:`limmt.report.render`). Each returns a matplotlib figure (a contact sheet its PNG), for the sections
+to draw through :class:`limmt.report.cache.FigureCache`, which makes it a PNG only when its inputs changed."""
 
 from __future__ import annotations
 
-import base64
-import html
-import io
 import math
 import tempfile
 from collections import Counter
@@ -17,34 +15,29 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from limmt.formats.clip import Clip
 from limmt.formats.corpus import Corpus
+from limmt.report.cache import FigureCache, data_url
 from limmt.report.gather import COLOURS, FULL_SCORE, Chosen, StageOne, View
 from limmt.report.numbers import sample, spans_decades
 
 GREY = "#b8b8b8"
 RED = "#d62728"
-SHEET = {"frames": 4, "columns": 4, "width": 200, "height": 150}
-"""Contact-sheet settings: small, so that the report renders in a few seconds."""
+SHEET = {"frames": 6, "columns": 3, "width": 220, "height": 260}
+"""Contact-sheet settings: six frames in two rows of three (the page shows them at full size), portrait panels a
+standing robot fills, few enough that the report renders in a few seconds."""
+SHEET_DISTANCE = 2.5
+"""m: the contact sheets' follow camera, closer than a video's 3 m (the robot fills about 60 % of a panel's height,
+with room above its head for the label); it rises and falls with the root, so that a jump's apex stays in the
+picture."""
 SCORE_SPAN = 3.0
 """With a threshold, the score histogram spans this many times ``top - threshold`` below it; lower scores pile up at
 its left edge (the physics scorer's hard-constraint failures reach -100 and below, and would squeeze the interesting
 range into one bin)."""
 _OUTCOMES = {"kept": "#2ca02c", "below threshold": "#ff7f0e", "invalid or failed": RED, "dropped": "#ff7f0e"}
-
-
-def data_url(png: bytes) -> str:
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
-
-
-def figure_html(figure: Figure, alt: str) -> str:
-    """The figure as an ``<img>`` holding its PNG."""
-    buffer = io.BytesIO()
-    FigureCanvasAgg(figure).print_png(buffer, metadata={"Software": None})  # no version stamp: stable bytes
-    return f'<img src="{data_url(buffer.getvalue())}" alt="{html.escape(alt)}">'
 
 
 def new_figure(width: float, height: float) -> tuple[Figure, Axes]:
@@ -208,22 +201,26 @@ def embedding_figure(view: View, coords: np.ndarray, mine: Sequence[Chosen], bac
     return axes[0].figure
 
 
-def distance_figure(chosen: Sequence[Chosen], nearest: Sequence[np.ndarray]) -> Figure:
-    """Per selection, each candidate's complexity against its distance to the nearest chosen clip."""
+def distance_figure(chosen: Sequence[Chosen], nearest: Sequence[np.ndarray], spacing: Sequence[np.ndarray]) -> Figure:
+    """Per selection, complexity against distance: each candidate not chosen at its (n,) ``nearest`` distance to the
+    selection (grey), each chosen clip at its (k,) ``spacing``, the distance to the nearest other chosen clip (in the
+    selection's colour), since its distance to the selection is 0."""
     axes = _grid(len(chosen), 10, 3.3, 4.5, sharey=True)
-    for ax, item, distance in zip(axes, chosen, nearest):
+    for ax, item, distance, apart in zip(axes, chosen, nearest, spacing):
         candidates = item.view.candidates
         assert candidates.complexity is not None
         others = np.setdiff1d(np.arange(candidates.clips.size), item.positions)
         drawn = others[sample(others.size)]
-        ax.scatter(distance[drawn], candidates.complexity[drawn], s=6, color=GREY, linewidths=0, label="not chosen",
-                   rasterized=True)
-        ax.scatter(distance[item.positions], candidates.complexity[item.positions], s=22, color=item.colour,
-                   edgecolors="black", linewidths=0.4, label=f"chosen ({item.positions.size:,})")
+        ax.scatter(distance[drawn], candidates.complexity[drawn], s=6, color=GREY, linewidths=0,
+                   label="not chosen: to the nearest chosen clip", rasterized=True)
+        spaced = np.isfinite(apart)  # a lone chosen clip has no other
+        ax.scatter(apart[spaced], candidates.complexity[item.positions][spaced], s=22, color=item.colour,
+                   edgecolors="black", linewidths=0.4,
+                   label=f"chosen ({item.positions.size:,}): to the nearest other chosen clip")
         if spans_decades(candidates.complexity):
             ax.set_yscale("log")
         ax.set_title(item.name, fontsize=10)
-        ax.set_xlabel("distance to the nearest chosen clip")
+        ax.set_xlabel("distance")
         ax.legend(loc="best", frameon=False, fontsize=8)
     axes[0].set_ylabel("complexity (rad²/s²)")
     return axes[0].figure
@@ -275,19 +272,24 @@ def composition_figure(shown: Sequence[Shown], chosen: Sequence[Chosen]) -> Figu
     return figure
 
 
-def contact_sheets(corpus: Corpus, indices: Sequence[int]) -> dict[int, str]:
-    """A contact sheet of each clip as a PNG data URL; each clip rendered once, however many selections show it
-    (WFPS anchors every selection at the most complex candidate). Raises a ``LimmtError`` where no OpenGL backend
-    renders."""
+def contact_sheets(corpus: Corpus, indices: Sequence[int], cache: FigureCache) -> dict[int, str]:
+    """A contact sheet of each clip as a PNG data URL (the frames at the motion's extremes, see
+    ``render.extreme_frames``); each clip rendered once, however many selections show it (WFPS anchors every selection
+    at the most complex candidate), and not at all where ``cache`` holds its sheet. Raises a ``LimmtError`` where a
+    sheet must be rendered and no OpenGL backend renders."""
+    return {index: data_url(cache.png(contact_sheet, clip, corpus.robot_name, SHEET, SHEET_DISTANCE))
+            for index, clip in zip(indices, corpus.iter_clips(indices), strict=True)}
+
+
+def contact_sheet(clip: Clip, robot: str, sheet: dict[str, int], distance: float) -> bytes:
+    """The PNG of one clip's contact sheet, laid out as ``sheet`` says, the camera ``distance`` m away."""
     from limmt.report import render  # imports MuJoCo's OpenGL backend: a RenderError where there is none
 
-    sheets = {}
     with tempfile.TemporaryDirectory(prefix="limmt-report-") as folder:
-        for index, clip in zip(indices, corpus.iter_clips(indices)):
-            path = Path(folder) / f"{index}.png"
-            render.contact_sheet(clip, path, robot=corpus.robot_name, **SHEET)
-            sheets[index] = data_url(path.read_bytes())
-    return sheets
+        path = Path(folder) / "sheet.png"
+        render.contact_sheet(clip, path, robot=robot, camera=render.Follow(distance, vertical=True), extremes=True,
+                             **sheet)
+        return path.read_bytes()
 
 
 # --------------------------------------------------------------------------------------------------- sweeps

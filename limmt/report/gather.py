@@ -20,6 +20,7 @@ from pydantic import ValidationError
 
 from limmt.errors import LimmtError
 from limmt.formats.corpus import ColumnInfo, Corpus, SelectionInfo
+from limmt.report.cache import FigureCache
 from limmt.report.numbers import ars_numbers
 from limmt.stages.score.scorer import Scorer
 from limmt.stages.select.ars import AdaptiveRatio, explained_variance
@@ -179,13 +180,16 @@ def by_sampler(info: SelectionInfo) -> bool:
 
 
 class Gathered:
-    """The inputs of one report, each read once, when a section first asks for it."""
+    """The inputs of one report, each read once, when a section first asks for it, and the figures it drew before
+    (``figures``: the sections draw through it; with no cache given, every figure is drawn)."""
 
-    def __init__(self, corpus: Corpus, scorer: Scorer, lock: dict[str, Any] | None) -> None:
+    def __init__(self, corpus: Corpus, scorer: Scorer, lock: dict[str, Any] | None,
+                 figures: FigureCache | None = None) -> None:
         self.corpus = corpus
         self.scorer = scorer
         self.roles = dict(scorer.roles)
         self.lock = lock
+        self.figures = figures if figures is not None else FigureCache(None)
         self.columns: dict[str, ColumnInfo] = {info.path: info for info in corpus.columns()}
         self.names = corpus.clip_column("name")
         self._complexity: dict[float, np.ndarray] = {}
@@ -251,7 +255,8 @@ class Gathered:
             entry = {"name": info.name, "sampler": info.producer["name"], "size": int(clips.size),
                      "candidates": int(view.candidates.clips.size), "embedding": view_config.embedding,
                      "pool": view.pool, "split": view_config.split, "ratio": config.get("ratio"),
-                     "count": config.get("count"), "ars": ars_numbers(view.ars) if config.get("ratio") == "auto"
+                     "count": config.get("count"), "alpha": config.get("alpha"),
+                     "ars": ars_numbers(view.ars) if config.get("ratio") == "auto"
                      else None, "stale_inputs": stale, "outside_candidates": int((~inside).sum())}
             chosen.append(Chosen(info.name, COLOURS[number % len(COLOURS)], view, clips,
                                  np.searchsorted(view.candidates.clips, clips[inside]), entry))

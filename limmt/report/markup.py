@@ -30,6 +30,13 @@ figcaption, .caption { color: #555; font-size: 0.88em; margin: 0.2em 0 0.8em; }
 .swatch { display: inline-block; width: 0.8em; height: 0.8em; margin-right: 0.4em; border: 1px solid #333;
           vertical-align: -0.05em; }
 code { background: #f3f4f6; padding: 0 0.25em; border-radius: 3px; font-size: 0.92em; }
+.wide { overflow-x: auto; }
+#clips-table th { cursor: pointer; white-space: nowrap; }
+#clips-table td { white-space: nowrap; }
+#clips-table td.wrap { white-space: normal; min-width: 22em; }
+#clips-table th[aria-sort=ascending]::after { content: " ▲"; }
+#clips-table th[aria-sort=descending]::after { content: " ▼"; }
+.problem { color: #b00020; }
 """
 
 Section = tuple[str, str, str]

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from limmt.stages.select.ars import AdaptiveRatio
+from limmt.stages.select.ars import AdaptiveRatio, small_sample
 
 MAX_POINTS = 20_000
 """Scatter plots draw at most this many candidates (a seeded sample), so a million-clip corpus plots quickly."""
@@ -42,8 +42,10 @@ def reason_group(kind: str, reason: str) -> str:
 
 
 def ars_numbers(ars: AdaptiveRatio) -> dict[str, Any]:
+    """The ARS figures as the report shows them, with the small-sample warning (None when there are candidates
+    enough) beside them, so that no page prints a d_eff of a handful of clips without it."""
     return {"n": ars.n, "d_eff": ars.d_eff, "dimension": ars.dimension, "edr": ars.edr, "ratio": ars.ratio,
-            "count": ars.count}
+            "count": ars.count, "small_sample": small_sample(ars.n)}
 
 
 def count_share(count: int, total: int) -> str:
@@ -59,9 +61,10 @@ def principal_plane(points: np.ndarray) -> np.ndarray:
     return coords
 
 
-def nearest_distance(points: np.ndarray, chosen: np.ndarray) -> np.ndarray:
+def nearest_distance(points: np.ndarray, chosen: np.ndarray, *, among_themselves: bool = False) -> np.ndarray:
     """(n,) Euclidean distance from each point to the nearest of the (k, D) ``chosen``, from ‖x‖² − 2x·c + ‖c‖² in
-    blocks of rows that bound the (rows, k) matrix."""
+    blocks of rows that bound the (rows, k) matrix. With ``among_themselves`` (``points`` are ``chosen``), each
+    point's distance to itself is left out: the distance to the nearest other one (inf for a lone point)."""
     if not len(chosen):
         return np.full(len(points), np.inf)
     rows = max(1, _DISTANCE_BLOCK // len(chosen))
@@ -70,15 +73,17 @@ def nearest_distance(points: np.ndarray, chosen: np.ndarray) -> np.ndarray:
     for lo in range(0, len(points), rows):
         block = points[lo : lo + rows]
         squared = (block**2).sum(axis=1)[:, None] - 2.0 * block @ chosen.T + squared_chosen[None, :]
+        if among_themselves:
+            squared[np.arange(len(block)), np.arange(lo, lo + len(block))] = np.inf
         nearest[lo : lo + rows] = np.sqrt(np.maximum(squared.min(axis=1), 0.0))
     return nearest
 
 
-def sample(n: int) -> np.ndarray:
-    """Sorted positions of at most ``MAX_POINTS`` of ``n`` points, the same ones every time."""
-    if n <= MAX_POINTS:
+def sample(n: int, most: int = MAX_POINTS) -> np.ndarray:
+    """Sorted positions of at most ``most`` of ``n`` points, the same ones every time."""
+    if n <= most:
         return np.arange(n)
-    return np.sort(np.random.default_rng(0).choice(n, MAX_POINTS, replace=False))
+    return np.sort(np.random.default_rng(0).choice(n, most, replace=False))
 
 
 def spans_decades(values: np.ndarray, decades: float = 2.0) -> bool:

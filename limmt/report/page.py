@@ -1,6 +1,7 @@
 """The report of a curated corpus (DESIGN "Report"): what Stages I-III found and chose, as one self-contained HTML
-file (plots as embedded PNG drawn by matplotlib's Agg renderer; no scripts, no outside links) with a JSON summary of
-the numbers it shows beside it.
+file (plots as embedded PNG drawn by matplotlib's Agg renderer; one inline script, for the per-clip table; nothing
+fetched, no outside links) with a JSON summary of the numbers it shows beside it. Where it is asked to, it keeps its
+figures beside it too, and a later report draws only those whose inputs changed (:mod:`limmt.report.cache`).
 
 Sections, each replaced by a one-line note naming the command that produces its inputs when they are missing:
 
@@ -10,15 +11,20 @@ Sections, each replaced by a one-line note naming the command that produces its 
   clip below the threshold);
 * Stage I: the score histogram (S_phy for physics) with the threshold, and each term's distribution in its unit;
 * selections: every selection with its sampler, size and candidates;
-* the embedding in 2-D, complexity against the distance to the selection, the ARS variance curve, the composition
-  by source and label, and contact sheets of the most and least complex chosen clips, for the selections a sampler
-  made (``limmt select``);
+* the embedding in 2-D, complexity against distance (each candidate's to the selection, each chosen clip's to the
+  nearest other chosen clip), the ARS variance curve, the composition by source and label, and contact sheets of the
+  most and least complex chosen clips at their motion's extremes, for the selections a sampler made
+  (``limmt select``);
+* exports: the export folders of a ``limmt apply`` run, with their format, selection and clips;
+* every clip: a table of each clip's source, length, Stage I outcome, score, reason and terms, complexity and
+  selections, sorted and filtered in the page (:mod:`limmt.report.clips`);
 * the run: the stages of a ``limmt apply`` run record, with their status and time.
 
 Each stage is read through its own contract (:mod:`limmt.report.gather`): Stage I through the scorer it is given
 (``Scorer.roles`` and ``Scorer.summary``), Stage III through ``candidates_of`` and Stage III's complexity, the rest
-through the corpus API and the run record. The sections live in :mod:`limmt.report.sections` and
-:mod:`limmt.report.selections`, the figures in :mod:`limmt.report.figures`, the HTML in :mod:`limmt.report.markup`.
+through the corpus API and the run record. The sections live in :mod:`limmt.report.sections`,
+:mod:`limmt.report.selections` and :mod:`limmt.report.clips`, the figures in :mod:`limmt.report.figures`, the HTML in
+:mod:`limmt.report.markup`.
 """
 
 from __future__ import annotations
@@ -33,13 +39,18 @@ from typing import Any
 import limmt
 from limmt.formats.corpus import Corpus
 from limmt.jsonable import jsonable
-from limmt.report import markup, sections, selections
-from limmt.report.figures import figure_html, sweep_figure
+from limmt.report import clips, markup, sections, selections
+from limmt.report.cache import FigureCache
+from limmt.report.figures import sweep_figure
 from limmt.report.gather import Gathered, Skip
 from limmt.stages.score.scorer import Scorer
 
 SectionMaker = Callable[[Gathered, dict[str, Any]], str]
 """Builds one section's HTML from the gathered inputs, adding its numbers to the summary."""
+
+SectionProgress = Callable[[int, int, str], None]
+"""Called before each section with the sections made so far, the sections in all and the heading of the one begun,
+and once at the end with both counts equal and the heading ""."""
 
 
 def plan(scorer: Scorer) -> list[tuple[str, str, SectionMaker]]:
@@ -54,28 +65,37 @@ def plan(scorer: Scorer) -> list[tuple[str, str, SectionMaker]]:
         ("ars", "Adaptive Ratio Selection: explained variance", selections.ars),
         ("composition", "Composition", selections.composition),
         ("gallery", "Most and least complex chosen clips", selections.gallery),
+        ("exports", "Exports", sections.exports),
         ("tracking", "Tracking", sections.tracking),
+        ("clips", "Every clip", clips.clip_table),
         ("run", "Run stages", sections.run),
     ]
 
 
-def build_sections(data: Gathered, summary: dict[str, Any]) -> list[markup.Section]:
+def build_sections(data: Gathered, summary: dict[str, Any],
+                   on_progress: SectionProgress | None = None) -> list[markup.Section]:
     """Every section of the report, a section whose inputs are missing as its note (also in
-    ``summary["skipped"]``)."""
+    ``summary["skipped"]``), telling ``on_progress`` how far it got."""
     made = []
     skipped = summary.setdefault("skipped", {})
-    for key, heading, make in plan(data.scorer):
+    sections_planned = plan(data.scorer)
+    for key, heading, make in sections_planned:
+        if on_progress is not None:
+            on_progress(len(made), len(sections_planned), heading)
         try:
             body = make(data, summary)
         except Skip as skip:
             skipped[key] = str(skip)
             body = markup.note(str(skip))
         made.append((key, heading, body))
+    if on_progress is not None:
+        on_progress(len(made), len(made), "")
     return made
 
 
 def build_report(corpus: Corpus, out: Path, *, scorer: Scorer, title: str | None = None,
-                 lock: dict[str, Any] | None = None) -> dict[str, Any]:
+                 lock: dict[str, Any] | None = None, on_progress: SectionProgress | None = None,
+                 cache_figures: bool = False) -> dict[str, Any]:
     """Write the HTML report of ``corpus`` to ``out`` and its JSON summary to ``out.with_suffix(".json")``.
 
     Args:
@@ -87,6 +107,10 @@ def build_report(corpus: Corpus, out: Path, *, scorer: Scorer, title: str | None
             out, with a note.
         title: the page's heading; default ``limmt report: <store name>``.
         lock: the run record of ``limmt apply`` (``limmt.lock``), whose stages the report lists.
+        on_progress: told before each section and at the end (see :data:`SectionProgress`).
+        cache_figures: keep each figure's PNG in the folder ``out.with_suffix(".figures")`` (``report.figures/``
+            beside ``report.html``) by the hash of its inputs (:mod:`limmt.report.cache`), and draw only the
+            figures that are not there; the folder then holds this report's figures only.
 
     Returns:
         The summary: the numbers the page shows (counts, drop reasons, quantiles, selection sizes and composition,
@@ -96,7 +120,9 @@ def build_report(corpus: Corpus, out: Path, *, scorer: Scorer, title: str | None
     out = Path(out)
     title = title or f"limmt report: {corpus.path.name}"
     summary: dict[str, Any] = {"skipped": {}}
-    made = build_sections(Gathered(corpus, scorer, lock), summary)
+    figures = FigureCache(out.with_suffix(".figures") if cache_figures else None)
+    made = build_sections(Gathered(corpus, scorer, lock, figures), summary, on_progress)
+    figures.prune()
     summary = jsonable({"title": title, "store": str(corpus.path), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                         "limmt_version": limmt.__version__, **summary})
     _write(out, markup.page(title, summary, made), summary)
@@ -125,7 +151,8 @@ def build_sweep_report(runs: Sequence[tuple[str, dict[str, Any], dict[str, Any]]
             if len(keys) == 1 and isinstance(values[keys[0]], (int, float)):
                 series.setdefault(row["selection"], []).append((values[keys[0]], stats))
     summary = jsonable({"title": title, "swept": keys, "rows": rows})
-    figures = figure_html(sweep_figure(series, keys[0]), f"SR and MPJPE against {keys[0]}") if series else ""
+    figures = FigureCache(None).html(sweep_figure, series, keys[0], alt=f"SR and MPJPE against {keys[0]}") \
+        if series else ""
     table = markup.table(
         ["run", *keys, "selection", "tracker", *metrics.COLUMNS],
         [[row["run"], *(row.get(key) for key in keys), row["selection"], row["tracker"],

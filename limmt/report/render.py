@@ -3,7 +3,8 @@ clips as stick figures drawn with matplotlib, alone or above their robot clip (:
 
 Poses are set with forward kinematics only (no physics), on the robot's scene (floor, light, sky). By default the
 camera follows the root body (the G1's pelvis) horizontally, from the front-right and slightly above, at a fixed
-look-at height, so walking does not make the floor bob. Human stick figures are seen from the same direction, the
+look-at height, so walking does not make the floor bob (:class:`Follow` sets its distance, and makes it rise and fall
+with the root as well). Human stick figures are seen from the same direction, the
 camera following their root (pelvis or hips) the same way.
 
 OpenGL backend: MuJoCo picks it from ``MUJOCO_GL`` (``egl``, ``osmesa`` or ``glfw``). When that is unset this
@@ -19,6 +20,7 @@ import itertools
 import math
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +47,7 @@ except (ImportError, AttributeError, RuntimeError) as _error:
                       f"({_error}); {_BACKENDS_HINT}") from _error
 
 from limmt.robot.model import load_mujoco  # after the guard: it imports mujoco too
+from limmt.robot.spec import ROOT_DIM
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
 """Video file types :func:`write_video` writes."""
@@ -59,6 +62,28 @@ _FOLLOW_DISTANCE = 3.0  # m from the look-at point
 _FOLLOW_AZIMUTH = 135.0  # deg; the same side as scene.xml's track camera: front-right of a robot facing +x
 _FOLLOW_ELEVATION = -18.0  # deg; looking slightly down, so the floor, the feet and their shadows show
 _FOLLOW_HEIGHT = 0.55  # m; the look-at point's height: about the middle of the standing robot
+_STANDING_ROOT = 0.79  # m; the G1's pelvis standing: a camera that follows it vertically looks at _FOLLOW_HEIGHT there
+
+
+@dataclass(frozen=True)
+class Follow:
+    """The camera that follows the root body from the front-right and slightly above.
+
+    Attributes:
+        distance: m from the look-at point.
+        vertical: whether the look-at point rises and falls with the root (standing, it is at the usual height),
+            so that a jump's apex stays in a close picture; otherwise it stays at a fixed height, so that walking
+            does not make the floor bob in a video.
+    """
+
+    distance: float = _FOLLOW_DISTANCE
+    vertical: bool = False
+
+    def lookat(self, q: np.ndarray) -> tuple[float, float, float]:
+        """The look-at point for the pose ``q`` (a qpos row): above the root, at ``_FOLLOW_HEIGHT`` plus, when
+        ``vertical``, the root's rise above its standing height."""
+        rise = float(q[2]) - _STANDING_ROOT if self.vertical else 0.0
+        return float(q[0]), float(q[1]), _FOLLOW_HEIGHT + rise
 
 
 @functools.cache
@@ -89,15 +114,16 @@ def _check_size(model: mujoco.MjModel, width: int, height: int) -> None:
                          f"scene renders (its <visual><global offwidth offheight>)")
 
 
-def render_frames(qpos: np.ndarray, *, width: int = 640, height: int = 480, camera: str | None = None,
+def render_frames(qpos: np.ndarray, *, width: int = 640, height: int = 480, camera: str | Follow | None = None,
                   robot: str = "g1") -> Iterator[np.ndarray]:
     """Render poses one after another.
 
     Args:
         qpos: (T, nq) MuJoCo qpos per frame: root position (m), root quaternion (w, x, y, z), joint angles (rad).
         width, height: image size in pixels, at most the scene's offscreen buffer (1280 x 720 for the G1).
-        camera: ``None`` for a camera that follows the root body (pelvis) at 3 m from the front-right, or the name
-            of a camera in the robot's scene, e.g. ``"track"`` (scene.xml's camera that follows the centre of mass).
+        camera: ``None`` for a camera that follows the root body (pelvis) at 3 m from the front-right, a
+            :class:`Follow` for one at another distance or following the root vertically too, or the name of a
+            camera in the robot's scene, e.g. ``"track"`` (scene.xml's camera that follows the centre of mass).
         robot: the robot whose scene is rendered.
 
     Returns:
@@ -110,21 +136,22 @@ def render_frames(qpos: np.ndarray, *, width: int = 640, height: int = 480, came
     if qpos.ndim != 2 or qpos.shape[1] != model.nq:
         raise LimmtError(f"qpos must be (T, {model.nq}) for robot {robot!r}, got shape {qpos.shape}")
     _check_size(model, width, height)
-    if camera is None:
+    follow = None if isinstance(camera, str) else camera or Follow()
+    if follow is not None:
         view: mujoco.MjvCamera | int = mujoco.MjvCamera()
-        view.type = mujoco.mjtCamera.mjCAMERA_FREE  # moved by hand each frame, see below
-        view.distance, view.azimuth, view.elevation = _FOLLOW_DISTANCE, _FOLLOW_AZIMUTH, _FOLLOW_ELEVATION
+        view.type = mujoco.mjtCamera.mjCAMERA_FREE  # moved by hand each frame, see _frames
+        view.distance, view.azimuth, view.elevation = follow.distance, _FOLLOW_AZIMUTH, _FOLLOW_ELEVATION
     else:
         view = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if view < 0:
             names = [model.camera(i).name for i in range(model.ncam)]
             raise LimmtError(f"robot {robot!r}'s scene has no camera {camera!r}; choose one of: "
                              f"{', '.join(names) or '(none)'}")
-    return _frames(model, qpos, width, height, view)
+    return _frames(model, qpos, width, height, view, follow)
 
 
-def _frames(model: mujoco.MjModel, qpos: np.ndarray, width: int, height: int,
-            view: mujoco.MjvCamera | int) -> Iterator[np.ndarray]:
+def _frames(model: mujoco.MjModel, qpos: np.ndarray, width: int, height: int, view: mujoco.MjvCamera | int,
+            follow: Follow | None) -> Iterator[np.ndarray]:
     data = mujoco.MjData(model)
     with _open_renderer(model, width, height) as renderer:
         for q in qpos:
@@ -134,10 +161,8 @@ def _frames(model: mujoco.MjModel, qpos: np.ndarray, width: int, height: int,
             # the centre of mass first).
             mujoco.mj_comPos(model, data)
             mujoco.mj_camlight(model, data)
-            if isinstance(view, mujoco.MjvCamera):
-                # Follow the root's horizontal position only: a MuJoCo tracking camera would also follow its
-                # height, and the floor would bob with every step.
-                view.lookat[:] = (q[0], q[1], _FOLLOW_HEIGHT)
+            if follow is not None:
+                view.lookat[:] = follow.lookat(q)
             renderer.update_scene(data, view)
             yield renderer.render()
 
@@ -229,6 +254,37 @@ def _even_indices(length: int, frames: int) -> np.ndarray:
     return np.rint(np.linspace(0, length - 1, min(frames, length))).astype(np.int64)
 
 
+_HEIGHT_SPAN = 0.05
+"""m: a root that rises and falls less than this over a clip has no highest and lowest frame worth showing."""
+
+
+def extreme_frames(clip: Clip, frames: int) -> list[tuple[int, str]]:
+    """Up to ``frames`` frames of a clip (index, what it is the extreme of), in time order, so that a few frames show
+    what a clip does (evenly spaced ones miss a jump's apex): its start and end, the root's highest and lowest, the
+    fastest joint motion (largest ‖Δq‖ over the joints) and the pose farthest from the clip's median pose, in that
+    order of precedence (highest and lowest only where the root's height spans ``_HEIGHT_SPAN`` or more); a frame
+    that is several of these is labelled with all (``start, lowest``). Frames left over go to the middle of the
+    longest stretch between chosen frames, and are labelled ``""``."""
+    qpos = clip.qpos.astype(np.float64)
+    joints = qpos[:, ROOT_DIM:]
+    speed = np.linalg.norm(np.gradient(joints, axis=0), axis=1) if clip.length > 1 else np.zeros(1)
+    excursion = np.linalg.norm(joints - np.median(joints, axis=0), axis=1)
+    height = qpos[:, 2]
+    extremes = [("start", 0), ("end", clip.length - 1)]
+    if np.ptp(height) >= _HEIGHT_SPAN:
+        extremes += [("highest", int(np.argmax(height))), ("lowest", int(np.argmin(height)))]
+    extremes += [("fastest", int(np.argmax(speed))), ("extreme pose", int(np.argmax(excursion)))]
+    why: dict[int, list[str]] = {}
+    for name, index in extremes:
+        if index in why or len(why) < frames:
+            why.setdefault(index, []).append(name)
+    while len(why) < min(frames, clip.length):  # start and end are in: the longest gap is at least 2 frames
+        taken = np.array(sorted(why))
+        widest = int(np.argmax(np.diff(taken)))
+        why[int(taken[widest] + (taken[widest + 1] - taken[widest]) // 2)] = []
+    return [(index, ", ".join(why[index])) for index in sorted(why)]
+
+
 def _grid(images: Iterable[np.ndarray], labels: Sequence[str], columns: int, width: int, height: int) -> Image.Image:
     """Paste ``width`` x ``height`` images row by row, ``columns`` to a row, each with its label at the top left."""
     columns = min(columns, len(labels))
@@ -253,8 +309,9 @@ def _save_png(sheet: Image.Image, path: str | Path) -> None:
 
 
 def contact_sheet(clip: Clip, path: str | Path, *, frames: int = 8, columns: int = 4, width: int = 320,
-                  height: int = 320, camera: str | None = None, robot: str = "g1") -> None:
-    """Write a PNG grid of evenly spaced frames of a clip, each labelled with its time.
+                  height: int = 320, camera: str | Follow | None = None, robot: str = "g1",
+                  extremes: bool = False) -> None:
+    """Write a PNG grid of frames of a clip, each labelled with its time.
 
     Args:
         clip: the motion; its qpos must fit ``robot``.
@@ -264,11 +321,18 @@ def contact_sheet(clip: Clip, path: str | Path, *, frames: int = 8, columns: int
             high (fewer columns if there are fewer frames).
         width, height: size of each frame in pixels.
         camera, robot: as for :func:`render_frames`.
+        extremes: show the frames at the motion's extremes, each labelled with what it is the extreme of
+            (:func:`extreme_frames`), rather than evenly spaced frames.
     """
     _check_grid(frames, columns)
-    indices = _even_indices(clip.length, frames)
+    if extremes:
+        chosen = extreme_frames(clip, frames)
+    else:
+        chosen = [(int(index), "") for index in _even_indices(clip.length, frames)]
+    indices = np.array([index for index, _ in chosen], dtype=np.int64)
+    labels = [f"{index / clip.fps:.2f} s {why}".rstrip() for index, why in chosen]
     images = render_frames(clip.qpos[indices], width=width, height=height, camera=camera, robot=robot)
-    _save_png(_grid(images, [f"{i / clip.fps:.2f} s" for i in indices], columns, width, height), path)
+    _save_png(_grid(images, labels, columns, width, height), path)
 
 
 # ---------------------------------------------------------------------------------------------- human motion

@@ -8,14 +8,16 @@ its per-clip columns through ``Scorer.roles``; a role the scorer does not declar
 
 from __future__ import annotations
 
+import json
 from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from limmt.formats.splits import split_counts
 from limmt.report import markup
-from limmt.report.figures import figure_html, score_figure, score_span, terms_figure, worst_window_figure
+from limmt.report.figures import score_figure, score_span, terms_figure, worst_window_figure
 from limmt.report.gather import Gathered, Skip
 from limmt.report.numbers import by_number, quantiles, reason_group
 
@@ -108,8 +110,9 @@ def _worst_windows(data: Gathered, section: dict[str, Any]) -> str:
         return ""
     shown = slice(0, WINDOWS_SHOWN)
     label = stage.score_label
-    figure = worst_window_figure(names[shown], duration[shown], begins[shown], ends[shown],
-                                 window_score[order][shown], label, stage.window_s)
+    figure = data.figures.html(worst_window_figure, names[shown], duration[shown], begins[shown], ends[shown],
+                               window_score[order][shown], label, stage.window_s,
+                               alt="where in each dropped clip its worst window lies")
     failed = int((~stage.keep & ~np.isfinite(score)).sum())
     left_out = f"; {failed:,} whose scoring failed have no window" if failed else ""
     caption = (f"Where in each dropped clip its worst {stage.window_s:g} s window lies (red, labelled with that "
@@ -118,8 +121,7 @@ def _worst_windows(data: Gathered, section: dict[str, Any]) -> str:
     rows = [[row["clip"], row["duration_s"], row["score"], f"{row['window_start_s']:.1f}–{row['window_end_s']:.1f}",
              row["window_score"]] for row in section["dropped_windows"][shown]]
     table = markup.table(["clip", "duration s", label, "worst window (s)", f"worst-window {label}"], rows, "lrrrr")
-    return (figure_html(figure, "where in each dropped clip its worst window lies") + markup.caption(caption)
-            + table)
+    return figure + markup.caption(caption) + table
 
 
 def _reasons(data: Gathered) -> list[dict[str, Any]]:
@@ -163,7 +165,7 @@ def stage_one(data: Gathered, summary: dict[str, Any]) -> str:
         floor, _ = score_span(stage)
         threshold = (f"; the dashed line is the threshold {stage.threshold:g}" if stage.threshold is not None
                      else "")
-        body += (figure_html(score_figure(stage), f"{stage.score_label} histogram")
+        body += (data.figures.html(score_figure, stage, alt=f"{stage.score_label} histogram")
                  + markup.caption(f"{stage.score_label} of every clip (log count), stacked by outcome{threshold}. "
                                   f"Scores below {floor:g} are shown at its left edge."))
     else:
@@ -183,7 +185,7 @@ def stage_one(data: Gathered, summary: dict[str, Any]) -> str:
     table = markup.table(["term", "unit", "weight", "drops a clip alone at", "zero", "p50", "p90", "p99", "max",
                           "decisive drops"], rows, "llrrrrrrrr")
     if drawn:
-        body += (figure_html(terms_figure(stage), "penalty term distributions")
+        body += (data.figures.html(terms_figure, stage, alt="penalty term distributions")
                  + markup.caption("Each penalty term over the scored clips, kept and dropped stacked, in the term's "
                                   "unit; terms spanning decades are drawn on log-spaced bins without their zeros. "
                                   "Dashed: the value that alone takes a clip below the threshold; dotted: the hard "
@@ -233,6 +235,39 @@ def tracking(data: Gathered, summary: dict[str, Any]) -> str:
                                c["failure_frame"], c["mpjpe"], c["mpkpe_global"]] for c in first],
                              "lrrrrr")
     return body
+
+
+def exports(data: Gathered, summary: dict[str, Any]) -> str:
+    """The export folders of the run record's ``export`` steps, relative to the run directory: each one's format,
+    the selection it holds (or Stage I's kept clips), its clips and frame rate, from the folder's ``export.json``."""
+    lock = data.lock
+    if lock is None:
+        raise Skip("No run record: the export folders are listed for a run directory of `limmt apply`.")
+    steps = {name: record for name, record in lock.get("stages", {}).items() if record.get("stage") == "export"}
+    if not steps:
+        raise Skip("No exports: add an `export:` stage to the spec (e.g. `export: [{type: gmr_pkl, selection: "
+                   "auto}]`), or write one with `limmt corpus export`.")
+    folder = Path(lock.get("run_dir", "."))
+    listed = []
+    for name, record in steps.items():
+        file = record.get("outputs", {}).get("file")
+        entry: dict[str, Any] = {"step": name, "status": record.get("status"),
+                                 "folder": str(Path(file).parent) if file else None}
+        if file and (folder / file).is_file():
+            written = json.loads((folder / file).read_text())
+            entry.update({"format": written.get("format"), "selection": written.get("selection"),
+                          "clips": len(written.get("clips", [])), "fps": written.get("fps")})
+        elif record.get("status") == "done":
+            entry["status"] = "missing"  # deleted since: its export.json is gone
+        listed.append(entry)
+    summary["exports"] = listed
+    rows = [[entry["folder"] and f"{entry['folder']}/", entry.get("format"),
+             entry.get("selection") or ("kept clips" if "format" in entry else None), entry.get("clips"),
+             entry.get("fps") or ("as stored" if "format" in entry else None), entry["step"], entry["status"]]
+            for entry in listed]
+    return (markup.table(["folder", "format", "clips of", "clips", "fps", "step", "status"], rows, "lllrrll")
+            + markup.caption(f"Folders relative to the run directory {folder}; each holds one file per clip and "
+                             f"export.json, which lists them."))
 
 
 def run(data: Gathered, summary: dict[str, Any]) -> str:

@@ -21,7 +21,6 @@ from limmt.report.figures import (
     contact_sheets,
     distance_figure,
     embedding_figure,
-    figure_html,
 )
 from limmt.report.gather import Chosen, Gathered, Skip, View, by_sampler
 from limmt.report.numbers import ars_numbers, count_share, nearest_distance, principal_plane, quantiles, sample
@@ -94,8 +93,8 @@ def embedding(data: Gathered, summary: dict[str, Any]) -> str:
         assert view.candidates.embeddings is not None
         coords = principal_plane(view.candidates.embeddings)
         background = sample(len(coords))
-        figure = embedding_figure(view, coords, mine, background)
-        body += (f"<h3>{markup.escape(view.label)}</h3>" + figure_html(figure, f"{view.label} in 2-D")
+        figure = data.figures.html(embedding_figure, view, coords, mine, background, alt=f"{view.label} in 2-D")
+        body += (f"<h3>{markup.escape(view.label)}</h3>" + figure
                  + markup.caption(f"{view.candidates.clips.size:,} candidates (grey"
                                   + (f", {len(background):,} of them drawn" if len(background) < len(coords) else "")
                                   + ")" + (", the chosen clips in colour." if mine else
@@ -106,39 +105,71 @@ def embedding(data: Gathered, summary: dict[str, Any]) -> str:
 
 
 def distance(data: Gathered, summary: dict[str, Any]) -> str:
-    """Per candidate, its complexity against its Euclidean distance (in the embedding as the sampler saw it) to the
-    nearest chosen clip, one panel per selection: a selection that covers the candidates leaves no clip far away,
-    and WFPS prefers the complex ones among those it reaches."""
+    """Complexity against Euclidean distance (in the embedding as the sampler saw it), one panel per selection: each
+    candidate not chosen at its distance to the nearest chosen clip (how well the selection covers it: a selection
+    that covers the candidates leaves none far away), each chosen clip at its distance to the nearest other chosen
+    clip (how far apart the selection spreads; its distance to the selection is 0 by construction). With a WFPS
+    selection whose chosen clips are less complex in the median than its candidates, a note says why."""
     chosen = _chosen_or_note(data, summary)
     stage = data.stage_one
     key = stage.score_key
-    nearest = []
+    nearest, spacing = [], []
     for item in chosen:
         candidates = item.view.candidates
         assert candidates.embeddings is not None and candidates.complexity is not None
-        distances = nearest_distance(candidates.embeddings, candidates.embeddings[item.positions])
-        distances[item.positions] = 0.0  # exactly: the blocked form leaves rounding noise on the chosen clips
+        picked = candidates.embeddings[item.positions]
+        distances = nearest_distance(candidates.embeddings, picked)
         nearest.append(distances)
+        spacing.append(nearest_distance(picked, picked, among_themselves=True))
         others = np.setdiff1d(np.arange(candidates.clips.size), item.positions)
         item.entry["distance"] = quantiles(distances[others])
+        item.entry["spacing"] = quantiles(spacing[-1])
         item.entry["complexity"] = {"chosen": quantiles(candidates.complexity[item.positions]),
                                     "candidates": quantiles(candidates.complexity)}
         if key is not None and candidates.score is not None:
             item.entry[key] = {"chosen": quantiles(candidates.score[item.positions]),
                                "candidates": quantiles(candidates.score)}
     rows = [[markup.swatch(item.colour) + markup.escape(item.name), item.entry["distance"]["p50"],
-             item.entry["distance"]["p90"], item.entry["distance"]["max"], item.entry["complexity"]["chosen"]["p50"],
+             item.entry["distance"]["p90"], item.entry["distance"]["max"], item.entry["spacing"]["p50"],
+             item.entry["complexity"]["chosen"]["p50"],
              item.entry["complexity"]["candidates"]["p50"],
              *([item.entry[key]["chosen"]["p50"], item.entry[key]["candidates"]["p50"]] if key else [])]
             for item in chosen]
     label = stage.score_label
-    headers = ["selection", "distance p50 (not chosen)", "p90", "max", "complexity p50 chosen",
-               "complexity p50 candidates", *([f"{label} p50 chosen", f"{label} p50 candidates"] if key else [])]
-    return (figure_html(distance_figure(chosen, nearest), "complexity against distance to the selection")
-            + markup.caption("Distances in each selection's embedding as its sampler saw it (standardised over the "
-                             "candidates unless it said otherwise); chosen clips sit at 0. Complexity is "
-                             "mean_t(‖q̇‖² + λ‖q̈‖²), Stage III's (scores/complexity).")
-            + markup.table(headers, rows, "l" + "r" * (len(headers) - 1), raw_first=True))
+    headers = ["selection", "distance p50 (not chosen)", "p90", "max", "spacing p50 (chosen)",
+               "complexity p50 chosen", "complexity p50 candidates",
+               *([f"{label} p50 chosen", f"{label} p50 candidates"] if key else [])]
+    figure = data.figures.html(distance_figure, chosen, nearest, spacing,
+                               alt="complexity against distance: coverage and spacing of each selection")
+    return (figure
+            + markup.caption("A chosen clip's distance to its selection is 0 by construction, so each chosen clip "
+                             "(in colour) is drawn at its distance to the nearest other chosen clip: how far apart "
+                             "the selection spreads. Each candidate not chosen (grey) is drawn at its distance to "
+                             "the nearest chosen clip: how well the selection covers it. Farthest point sampling "
+                             "leaves every grey point left of every coloured one (no candidate is farther from the "
+                             "selection than the chosen clips are from each other; WFPS at α < 1 nearly so), a "
+                             "random selection leaves candidates far out. Distances are in each selection's "
+                             "embedding as its sampler saw it (standardised over the candidates unless it said "
+                             "otherwise); complexity is mean_t(‖q̇‖² + λ‖q̈‖²), Stage III's (scores/complexity).")
+            + markup.table(headers, rows, "l" + "r" * (len(headers) - 1), raw_first=True) + _less_complex(chosen))
+
+
+def _less_complex(chosen: list[Chosen]) -> str:
+    """Why a weighted FPS selection may be less complex in the median than its candidates: a note naming those
+    that are (nothing when none is)."""
+    weighted = [item for item in chosen if item.entry.get("alpha") is not None
+                and item.entry["complexity"]["chosen"]["p50"] < item.entry["complexity"]["candidates"]["p50"]]
+    if not weighted:
+        return ""
+    named = ", ".join(f"{item.name} (α = {item.entry['alpha']:g})" for item in weighted)
+    return markup.note(f"Chosen clips less complex in the median than their candidates: {named}. WFPS scores each "
+                       f"candidate α·D̂ + (1 − α)·Ĉ, its distance to the selection and its complexity rank, both "
+                       f"scaled to [0, 1]: with α near 1 (0.99 by default) complexity only breaks near-ties, so the "
+                       f"selection spreads over the embedding like plain FPS, reaching its outskirts whatever their "
+                       f"complexity, and only its first pick is sure to be the most complex candidate. Where the "
+                       f"outskirts hold calm clips (standing, idling), the median falls below the candidates'; a "
+                       f"lower α (`alpha: 0.9` in a spec, `--set alpha=0.9` on `limmt select`) favours complex clips "
+                       f"at some cost in coverage.")
 
 
 def ars(data: Gathered, summary: dict[str, Any]) -> str:
@@ -152,7 +183,7 @@ def ars(data: Gathered, summary: dict[str, Any]) -> str:
     summary["embeddings"] = numbers
     rows = [[f"embeddings/{n['embedding']}", view.among, n["n"], n["dimension"], n["d_eff"], n["edr"], n["ratio"],
              n["count"]] for n, view in zip(numbers, views, strict=True)]
-    return (figure_html(ars_figure(views), "ARS explained variance curve")
+    return (data.figures.html(ars_figure, views, alt="ARS explained variance curve")
             + markup.caption("Dotted: d_eff, the fewest components that explain the dashed share of the variance.")
             + markup.table(["embedding", "candidates", "n", "D", "d_eff", "EDR", "r*", "count"], rows, "llrrrrrr"))
 
@@ -180,14 +211,15 @@ def composition(data: Gathered, summary: dict[str, Any]) -> str:
         if len(categories) > 1:
             shown.append((grouping, categories, columns, counts))
     if shown:
-        body = (figure_html(composition_figure(shown, chosen), "composition")
+        body = (data.figures.html(composition_figure, shown, chosen, alt="composition")
                 + markup.caption("Share of each value among all clips, the candidates and each selection.") + body)
     return body
 
 
 def gallery(data: Gathered, summary: dict[str, Any]) -> str:
-    """Contact sheets (4 frames from first to last) of each selection's most and least complex chosen clip, with
-    its complexity as its sampler computed it and (where the scorer has one) its score."""
+    """Contact sheets (the frames at the motion's extremes: start, end, highest and lowest root, fastest, farthest
+    from its median pose) of each selection's most and least complex chosen clip, with its complexity as its sampler
+    computed it and (where the scorer has one) its score."""
     chosen = _chosen_or_note(data, summary)
     stage = data.stage_one
     key = stage.score_key
@@ -203,10 +235,13 @@ def gallery(data: Gathered, summary: dict[str, Any]) -> str:
             picks.append((item, role, index, pick))
     behaviour = data.label("behaviour")
     try:
-        sheets = contact_sheets(data.corpus, sorted({index for *_, index, _ in picks}))
+        sheets = contact_sheets(data.corpus, sorted({index for *_, index, _ in picks}), data.figures)
     except LimmtError as error:  # no OpenGL backend on this machine; the picks are in the summary
         raise Skip(f"Contact sheets need offscreen rendering, which failed here: {error}") from None
-    body = ""
+    body = markup.caption("Each clip at its motion's extremes, each frame labelled with its time and what it is the "
+                          "extreme of (start, end, the root's highest and lowest, the fastest joint motion, the pose "
+                          "farthest from the clip's median; frames left over fill the longest gaps), the camera "
+                          "following the robot up and down as well as along.")
     for item, role, index, pick in picks:
         label = f" ({behaviour[index]})" if behaviour is not None else ""
         score = f", {stage.score_label} {pick[key]:.1f}" if key in pick else ""

@@ -6,6 +6,9 @@ code.
 An export is written into a hidden sibling folder and renamed into place when complete, so the output folder only
 ever holds a whole export: an interrupted run leaves at most that hidden folder behind, a failed one leaves the
 previous export as it was.
+
+An export replaces an earlier one of the same format, selection and store (an update), never silently another:
+exporting into a folder that holds another export is refused unless ``force`` is given.
 """
 
 from __future__ import annotations
@@ -77,8 +80,10 @@ def export_clips(
     options: WriteOptions | Mapping[str, Any] | None = None,
     registry: Registry | None = None,
     on_progress: Callable[[int, int], None] | None = None,
+    force: bool = False,
 ) -> ExportRun:
-    """Write clips of ``corpus`` to the folder ``out`` in format ``format_name``, replacing an earlier export there.
+    """Write clips of ``corpus`` to the folder ``out`` in format ``format_name``, replacing an earlier export of the
+    same format, selection and store there.
 
     Args:
         corpus: a robot corpus, or the path of its store.
@@ -88,6 +93,7 @@ def export_clips(
         options: the format's write options (its ``WriteOptions``, or a mapping of them); its defaults when None.
         registry: where the format is looked up (default: the process-wide registry).
         on_progress: called as ``on_progress(clips done, clips total)`` after each clip.
+        force: replace the export ``out`` holds even when it is another one (another format, selection or store).
 
     Returns:
         What was written. ``out`` holds one file per clip, named after the clip (made filesystem-safe and unique),
@@ -96,7 +102,8 @@ def export_clips(
     Raises:
         UnknownChoiceError: for a format no plugin registered (the message lists the registered ones).
         LimmtError: for a format without a writer, bad options, an unknown selection, a human corpus, or an ``out``
-            that exists and holds something other than an earlier export.
+            that exists and holds something other than an earlier export of the same format, selection and store
+            (another export only without ``force``).
     """
     started = time.perf_counter()
     fmt, checked = _writer(format_name, options, registry)
@@ -106,7 +113,8 @@ def export_clips(
     indices, chosen_by = chosen_clips(corpus, selection, keep)
     clip_ids = corpus.clip_column("clip_id")[indices].tolist()
     return _export(fmt, checked, robot, zip(clip_ids, corpus.iter_clips(indices)), len(indices), Path(out),
-                   {"store": str(corpus.path), "selection": selection, "chosen_by": chosen_by}, started, on_progress)
+                   {"store": str(corpus.path), "selection": selection, "chosen_by": chosen_by}, started, on_progress,
+                   force)
 
 
 def export_clip_list(
@@ -121,7 +129,8 @@ def export_clip_list(
 ) -> ExportRun:
     """Write ``clips`` of ``robot`` to the folder ``out`` in format ``format_name``, as :func:`export_clips` writes a
     store's clips: the same files, manifest and library index, with ``store`` and ``selection`` null, ``chosen_by``
-    ``"clips"`` and each clip's id its ``content_id`` (which is the ``clip_id`` of a clip read from a store).
+    ``"clips"`` and each clip's id its ``content_id`` (which is the ``clip_id`` of a clip read from a store). It
+    replaces any export ``out`` holds: the folder is its caller's (a tracker's workdir), whose clips change by design.
 
     Raises:
         UnknownChoiceError: for a format no plugin registered.
@@ -131,7 +140,7 @@ def export_clip_list(
     started = time.perf_counter()
     fmt, checked = _writer(format_name, options, registry)
     return _export(fmt, checked, robot, ((clip.content_id, clip) for clip in clips), len(clips), Path(out),
-                   {"store": None, "selection": None, "chosen_by": "clips"}, started, on_progress)
+                   {"store": None, "selection": None, "chosen_by": "clips"}, started, on_progress, force=True)
 
 
 def _writer(format_name: str, options: WriteOptions | Mapping[str, Any] | None,
@@ -145,15 +154,15 @@ def _writer(format_name: str, options: WriteOptions | Mapping[str, Any] | None,
 
 def _export(fmt: MotionFormat, options: WriteOptions, robot: RobotSpec, clips: Iterable[tuple[str, Clip]],
             total: int, out: Path, origin: dict[str, Any], started: float,
-            on_progress: Callable[[int, int], None] | None) -> ExportRun:
+            on_progress: Callable[[int, int], None] | None, force: bool) -> ExportRun:
     """Write ``clips`` (clip id, clip) into a staging folder, with the manifest (``origin`` gives its ``store``,
-    ``selection`` and ``chosen_by``), and swap it in for ``out``.
+    ``selection`` and ``chosen_by``), and swap it in for ``out`` (another export there only with ``force``).
 
     Raises:
         OSError: for a write that fails (disk full, ...), naming the file or else ``out``; ``out`` is left as it was.
     """
     with writing_to(out):
-        _check_replaceable(out)
+        _check_replaceable(out, fmt.name, origin, force)
         out.parent.mkdir(parents=True, exist_ok=True)
         staging = out.parent / f".{out.name}.partial-{uuid.uuid4().hex[:8]}"
         staging.mkdir()
@@ -221,14 +230,47 @@ def _file_name(name: str, clip_id: str, suffix: str, taken: set[str]) -> str:
     return file
 
 
-def _check_replaceable(out: Path) -> None:
+def _check_replaceable(out: Path, format_name: str, origin: dict[str, Any], force: bool) -> None:
+    """Refuse an ``out`` that is not a folder, holds files that are no export, or (without ``force``) holds another
+    export than the one of ``format_name`` and ``origin`` about to be written."""
     if not out.exists():
         return
     if not out.is_dir():
         raise LimmtError(f"{out} exists and is not a folder; choose a folder to export into")
-    if any(out.iterdir()) and not (out / MANIFEST).is_file():
-        raise LimmtError(f"{out} exists and holds files that are not a limmt export (no {MANIFEST}); choose a new "
-                         f"or empty folder")
+    if not (out / MANIFEST).is_file():
+        if any(out.iterdir()):
+            raise LimmtError(f"{out} exists and holds files that are not a limmt export (no {MANIFEST}); choose a "
+                             f"new or empty folder")
+        return
+    try:
+        held = json.loads((out / MANIFEST).read_text())
+    except (OSError, ValueError):
+        held = None  # unreadable: not known to be this export, so replaced only when forced
+    if force or isinstance(held, dict) and _same_export(held, format_name, origin):
+        return
+    theirs = _described(held) if isinstance(held, dict) else f"its {MANIFEST} cannot be read"
+    raise LimmtError(f"{out} holds another export ({theirs}; this one: {_described({**origin, 'format': format_name})})"
+                     f"; export into another folder, or replace it with --force (in a spec: force: true)")
+
+
+def _same_export(held: dict[str, Any], format_name: str, origin: dict[str, Any]) -> bool:
+    """Whether the manifest ``held`` is of the same format, selection and store as the export about to be written:
+    then writing it again is an update (the store's clips or kept set may have changed since)."""
+    stores = [held.get("store"), origin["store"]]
+    same_store = stores[0] == stores[1] or None not in stores and Path(stores[0]).resolve() == Path(stores[1]).resolve()
+    return held.get("format") == format_name and held.get("selection") == origin["selection"] and same_store
+
+
+def _described(manifest: dict[str, Any]) -> str:
+    """An export in a few words, from its manifest (or what will be its manifest): format, clips, store."""
+    if manifest.get("chosen_by") == "clips":
+        clips = "a list of clips"
+    elif manifest.get("selection") is not None:
+        clips = f"selection {manifest['selection']!r}"
+    else:
+        clips = "the kept clips"
+    store = f" of {manifest['store']}" if manifest.get("store") else ""
+    return f"{manifest.get('format')}: {clips}{store}"
 
 
 def _swap(staging: Path, out: Path) -> None:

@@ -41,7 +41,7 @@ def test_import_then_info_of_the_real_files(shared_data, tmp_path):
     result = limmt_process("corpus", "import", shared_data / "lafan1_g1_csv", shared_data / "holosoma",
                            shared_data / "phuma" / "kick_chunk_0000_g1.npy", "--out", store)
     assert result.returncode == 0, result.stderr
-    assert "Imported 5 clips (19365 frames) from 5 files" in result.stderr
+    assert "Imported 5 clips (19,365 frames) from 5 files" in result.stderr
     info = json.loads(limmt_process("corpus", "info", store, "--json").stdout)
     assert info["clips"] == 5 and info["frames"] == 7840 + 3945 + 7135 + 325 + 120
     assert info["fps"] == {"30": 4, "50": 1} and info["kind"] == "robot" and info["robot"] == "g1"
@@ -58,8 +58,8 @@ def test_bad_files_are_listed_and_the_rest_imported(tmp_path):
     (tmp_path / "in" / "empty.csv").write_text("")
     result = run("corpus", "import", tmp_path / "in", "--out", tmp_path / "x.zarr")
     assert result.exit_code == 1
-    assert "Imported 1 clips" in result.stderr and "empty.csv: empty file" in result.stderr
-    assert "1 files failed" in result.stderr
+    assert "Imported 1 clip (30 frames) from 2 files" in result.stderr and "empty.csv: empty file" in result.stderr
+    assert "1 file failed" in result.stderr
     strict = run("corpus", "import", tmp_path / "in", "--out", tmp_path / "y.zarr", "--strict")
     assert strict.exit_code == 2 and "empty.csv: empty file" in strict.stderr
     assert not (tmp_path / "y.zarr").exists() or Corpus.open(tmp_path / "y.zarr").n_clips == 0
@@ -188,7 +188,7 @@ def test_score_with_a_config_file(tmp_path):
     config.write_text("score:\n  type: physics\n  terms:\n    floating: {windw_s: 1}\n")
     result = run("score", store, "--config", config)
     assert result.exit_code == 2
-    assert result.stderr.startswith(f"{config}:3:3: score.terms: term 'floating': windw_s")
+    assert result.stderr.startswith(f"{config}:4:16: unknown key 'windw_s'")  # at the key, not at `terms:`
 
 
 def test_score_errors_are_one_line(tmp_path):
@@ -410,7 +410,7 @@ def test_apply_runs_then_reports_up_to_date(tmp_path, monkeypatch):
         ("ingest", "ran"), ("score", "ran"), ("embed", "ran"), ("select.main", "ran")]
     again = run("apply", "tiny.yaml")
     assert again.exit_code == 0
-    assert "0 of 4 steps ran" in again.stderr and "select.main" in again.stderr
+    assert "no step ran, all 4 were up to date" in again.stderr and "select.main" in again.stderr
     plan = run("apply", "tiny.yaml", "--dry-run", "--from", "embed")
     assert plan.exit_code == 0
     assert "would run" in plan.stdout and "forced" in plan.stdout

@@ -333,7 +333,7 @@ def test_cli_import_info_ls_and_validate_of_a_human_store(tmp_path, registry):
 
     store = tmp_path / "h.zarr"
     imported = run("corpus", "import", _human_files(tmp_path / "in", a="1\n2\n"), "--out", store)
-    assert imported.exit_code == 0 and "Imported 2 clips (80 frames) from 1 files" in imported.stderr
+    assert imported.exit_code == 0 and "Imported 2 clips (80 frames) from 1 file" in imported.stderr
     info = json.loads(run("corpus", "info", store, "--json").output)
     assert info["kind"] == "human" and info["skeleton"] == {"name": "toy", "joints": 4} and "robot" not in info
     assert (info["clips"], info["frames"], info["fps"], info["format_version"]) == (2, 80, {"30": 2}, "1.2")

@@ -85,7 +85,7 @@ def test_shared_frames_are_left_to_their_store(tmp_path):
 def test_cli_upgrade_and_validate_say_what_lacks_checksums(tmp_path):
     corpus = old_store(tmp_path / "old.zarr")
     result = invoke(["corpus", "validate", corpus.path])
-    assert result.exit_code == 0 and "arrays carry no checksums" in result.stderr
+    assert result.exit_code == 0 and "no checksums on" in result.stderr and "arrays (written before" in result.stderr
     assert f"limmt corpus upgrade {corpus.path}" in result.stderr
     result = invoke(["corpus", "upgrade", corpus.path, "--json"])
     assert result.exit_code == 0, result.output

@@ -9,14 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from limmt.errors import LimmtError, UnknownChoiceError
+from limmt.errors import LimmtError, StepError, UnknownChoiceError
 from limmt.formats.corpus import Corpus
 from limmt.formats.producer import Producer, config_hash
 from limmt.formats.segments import fixed_segments
 from limmt.pipeline import steps
 from limmt.pipeline.apply import RunOutcome, apply
 from limmt.pipeline.lock import LOCK_NAME, read_lock
-from limmt.testing import make_clip
+from limmt.stages.export import MANIFEST, export_clips
+from limmt.testing import make_clip, make_corpus
 
 SPEC = """\
     corpus:
@@ -74,9 +75,15 @@ def test_rerun_does_nothing_and_a_changed_ratio_reruns_only_what_reads_it(workdi
     spec = write_spec(workdir, WITH_REPORT)
     apply(spec)
     assert set(actions(apply(spec)).values()) == {"cached"}
+    figures = Path("runs/spec/report.figures")
+    before = {path.name: path.stat().st_mtime_ns for path in figures.iterdir()}
     write_spec(workdir, WITH_REPORT.replace("ratio: 0.25", "ratio: 0.5"))
     changed = actions(apply(spec))
     assert [name for name, action in changed.items() if action == "ran"] == ["select.main", "export.0", "report"]
+    # The report drew again only the figures that show the selection; Stage I's it read back, untouched.
+    after = {path.name: path.stat().st_mtime_ns for path in figures.iterdir()}
+    kept = before.keys() & after.keys()
+    assert len(kept) >= 4 and after.keys() - before.keys() and all(after[name] == before[name] for name in kept)
     corpus = Corpus.open("runs/spec/corpus.zarr")
     assert corpus.read_selection("main").size == round(0.5 * corpus.read_column("scores/physics/keep").sum())
 
@@ -381,3 +388,17 @@ def test_a_random_selection_of_all_clips_runs_without_stage_one(workdir: Path) -
                                                             if info.path.startswith("scores/")]
     assert read_lock(run.run_dir)["stages"]["select.raw"]["outputs"]["candidates"] == 20
     assert set(actions(apply(spec)).values()) == {"cached"}
+
+
+def test_an_export_folder_holding_another_export_is_replaced_only_with_force(workdir: Path) -> None:
+    corpus = make_corpus(workdir / "c.zarr", [make_clip(frames=30, seed=i) for i in range(3)])
+    folder = workdir / "runs" / "spec" / "exports" / "kept-unitree_csv"
+    export_clips(corpus, "gmr_pkl", folder)  # another format, in the folder the spec's export writes
+    text = ("corpus: {store: c.zarr}\nexecutor: {type: local, workers: 1}\nscore: {type: physics}\n"
+            "export:\n  - {type: unitree_csv%s}\n")
+    with pytest.raises(StepError, match=r"^step export\.0 failed: .*kept-unitree_csv holds another export "
+                                         r"\(gmr_pkl: the kept clips"):
+        apply(write_spec(workdir, text % ""))
+    assert json.loads((folder / MANIFEST).read_text())["format"] == "gmr_pkl"
+    assert actions(apply(write_spec(workdir, text % ", force: true")))["export.0"] == "ran"
+    assert json.loads((folder / MANIFEST).read_text())["format"] == "unitree_csv"

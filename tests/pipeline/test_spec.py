@@ -368,3 +368,36 @@ def test_an_exclusion_list_is_read_with_the_spec_and_keys_the_selection(registry
     names.unlink()
     [(line, column, message)] = problems(text, registry, tmp_path)
     assert (line, message) == (4, f"select.phc.exclude: exclusion file not found: {names}")
+
+
+def test_a_problem_inside_a_penalty_term_points_at_its_own_key(registry: Registry, tmp_path: Path) -> None:
+    """The physics scorer validates each term's settings itself: every bad term is reported, at the line of the
+    offending key (``weight: -1``), not at ``terms:``; in block and in flow style."""
+    found = problems("""\
+        corpus: {store: s}
+        score:
+          type: physics
+          terms:
+            jerkk: {weight: 1}
+            jerk:
+              weight: -1
+        """, registry, tmp_path)
+    assert [(line, message.split(":")[0]) for line, _, message in found] == [
+        (5, "score.terms.jerkk"), (7, "score.terms.jerk.weight")]
+    assert "unknown penalty term 'jerkk'; choose one of: floating" in found[0][2]
+    assert found[1][1:] == (15, "score.terms.jerk.weight: Input should be greater than or equal to 0")
+    flow = problems("corpus: {store: s}\nscore: {type: physics, terms: {jerk: {weight: -1}}}\n", registry, tmp_path)
+    assert [problem[:2] for problem in flow] == [(2, 47)]
+
+
+def test_two_exports_into_one_folder_are_refused(registry: Registry, tmp_path: Path) -> None:
+    found = problems("""\
+        corpus: {store: s}
+        score: {type: physics}
+        select: {a: {type: fps}}
+        export:
+          - {type: gmr_pkl, selection: a, out: exports/x}
+          - {type: unitree_csv, out: ./exports/x}
+        """, registry, tmp_path)
+    assert [problem[2] for problem in found] == [
+        "export[1] writes exports/x, as export[0] does; give one of them another out"]

@@ -129,3 +129,16 @@ def test_a_component_breaking_its_contract_is_reported_and_skipped(capsys):
     assert "scorer 'no-keep' declares no 'keep' column in its roles" in errors
     assert ("sampler 'unknown-inputs' uses unknown inputs ['mood']; the inputs are: embedding, complexity, "
             "score") in errors
+
+
+def test_each_builtin_plugin_names_the_hooks_its_module_implements():
+    """A built-in is registered before it is imported, by the one hook ``BUILTIN_PLUGINS`` names; a module that
+    implemented another hook would have it silently never called."""
+    import importlib
+
+    from limmt.plugins.manager import BUILTIN_PLUGINS
+
+    for module, hook in BUILTIN_PLUGINS.items():
+        imported = importlib.import_module(module)
+        hooks = {name for name in dir(imported) if hasattr(getattr(imported, name), "limmt_impl")}
+        assert hooks == {hook}, module

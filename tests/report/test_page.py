@@ -3,11 +3,14 @@ store and for a run directory, and the page as a browser shows it."""
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import re
 import shutil
 from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import ClassVar
 
@@ -24,8 +27,11 @@ from limmt.jsonable import jsonable
 from limmt.pipeline.executor import make_executor
 from limmt.pipeline.lock import LOCK_NAME
 from limmt.plugins import get_registry
-from limmt.report.gather import Gathered, Skip
+from limmt.report import cache, clips, figures
+from limmt.report.cache import figure_png
+from limmt.report.gather import Chosen, Gathered, Skip
 from limmt.report.page import build_report
+from limmt.report.selections import _less_complex
 from limmt.stages.embed.embedder import make_embedder
 from limmt.stages.embed.run import embed_corpus
 from limmt.stages.score.run import score_corpus
@@ -81,7 +87,7 @@ def scored(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_the_summary_holds_the_corpus_numbers(corpus, report):
     summary, out = report
     assert json.loads(out.with_suffix(".json").read_text()) == summary
-    assert summary["title"] == "Test report" and summary["skipped"].keys() <= {"run", "gallery", "tracking"}
+    assert summary["title"] == "Test report" and summary["skipped"].keys() <= {"run", "exports", "gallery", "tracking"}
     if "gallery" in summary["skipped"]:  # where no OpenGL backend renders; the picks are summarised all the same
         assert "rendering" in summary["skipped"]["gallery"]
     assert summary["overview"]["clips"] == 40 and summary["overview"]["frames"] == corpus.n_frames
@@ -137,10 +143,15 @@ def test_the_summary_holds_the_corpus_numbers(corpus, report):
                                                  "candidates": int((behaviour[keep] == value).sum())}
                                          for value in summary["overview"]["labels"]["behaviour"]}
         assert entry["distance"]["min"] > 0  # measured over the clips not chosen
+        # The chosen clips' spacing: the distance to the nearest other chosen clip, never to itself.
+        embedded = candidates.embeddings[np.searchsorted(candidates.clips, chosen)]
+        apart = np.linalg.norm(embedded[:, None] - embedded[None], axis=2) + np.diag(np.full(chosen.size, np.inf))
+        assert entry["spacing"]["min"] == pytest.approx(apart.min(axis=1).min()) and entry["spacing"]["min"] > 0
         complexity = corpus.read_column("scores/complexity")
         assert entry["most_complex"]["complexity"] == complexity[chosen].max()
         assert entry["least_complex"]["complexity"] == complexity[chosen].min()
     assert selections["auto"]["size"] == ars.count and selections["rand"]["size"] == 5
+    assert (selections["auto"]["alpha"], selections["rand"]["alpha"]) == (0.99, None)
     # WFPS starts at the most complex candidate.
     assert selections["auto"]["most_complex"]["complexity"] == corpus.read_column("scores/complexity")[keep].max()
 
@@ -148,22 +159,36 @@ def test_the_summary_holds_the_corpus_numbers(corpus, report):
 def test_the_page_is_one_self_contained_file(report):
     summary, out = report
     page = out.read_text()
-    assert "<script" not in page and not re.search(r"(src|href)=\"(?!data:image/png;base64,|#)", page)
+    # Its one script is inline, beside the table's rows, and fetches nothing.
+    assert re.findall(r"<script[^>]*>", page) == ['<script type="application/json" id="clips-data">', "<script>"]
+    assert "fetch(" not in page and "XMLHttpRequest" not in page and "import(" not in page
+    assert not re.search(r"(src|href)=\"(?!data:image/png;base64,|#)", page)
     images = re.findall(r'<img src="data:image/png;base64,', page)
     # The dropped clips' worst windows, S_phy, terms, embedding, distance, ARS, composition; a contact sheet of each
     # selection's most and least complex clip where the machine renders
     assert len(images) == 7 + (4 if "gallery" not in summary["skipped"] else 0)
     for section in ("overview", "drops", "physics", "selections", "embedding", "distance", "ars", "composition",
-                    "gallery", "run"):
+                    "gallery", "exports", "clips", "run"):
         assert f'<section id="{section}">' in page
     assert "S_phy" in page and "&lt; 90" in page and "<code>limmt apply</code>" in page
+
+
+def test_a_weighted_fps_selection_less_complex_than_its_candidates_gets_a_note_saying_why():
+    def chosen(name: str, alpha: float | None, median: float) -> Chosen:
+        entry = {"alpha": alpha, "complexity": {"chosen": {"p50": median}, "candidates": {"p50": 4.0}}}
+        return Chosen(name, "#000000", None, np.arange(3), np.arange(3), entry)
+
+    note = _less_complex([chosen("auto", 0.99, 3.0), chosen("top", 0.5, 5.0), chosen("rand", None, 1.0)])
+    assert "less complex in the median than their candidates: auto (α = 0.99)." in note
+    assert "only breaks near-ties" in note and "top" not in note and "rand" not in note
+    assert _less_complex([chosen("top", 0.5, 5.0), chosen("rand", None, 1.0)]) == ""
 
 
 def test_missing_inputs_leave_a_note_naming_the_command(scored, tmp_path):
     summary = build_report(Corpus.open(scored), tmp_path / "r.html", scorer=stored_scorer(get_registry(),
                                                                                           Corpus.open(scored)))
     assert summary["skipped"].keys() == {"selections", "embedding", "distance", "ars", "composition", "gallery",
-                                         "tracking", "run"}
+                                         "exports", "tracking", "run"}
     assert f"run `limmt embed {scored}`" in summary["skipped"]["embedding"]
     assert f"run `limmt select {scored}`" in summary["skipped"]["selections"]
     assert summary["physics"]["counts"]["clips"] == 12 and "selections" not in summary
@@ -206,7 +231,8 @@ def test_a_scorer_with_only_a_keep_role_leaves_out_what_it_lacks(corpus, tmp_pat
     # Counts from the scorer's own summary; no reasons, no histogram, no terms.
     assert summary["physics"] == {"scorer": "keep-only", "threshold": None,
                                   "counts": {"clips": 40, "kept": int(keep.sum()), "dropped": int((~keep).sum())}}
-    assert summary["skipped"].keys() <= {"physics", "gallery", "tracking", "run"} and "physics" in summary["skipped"]
+    assert summary["skipped"].keys() <= {"physics", "gallery", "exports", "tracking", "run"}
+    assert "physics" in summary["skipped"]
     assert "declares no score column" in summary["skipped"]["physics"]
     assert "declares no reason column" in page and "S_phy" not in page
     # The candidates are rebuilt through its roles: its kept clips; the scores it lacks are left out.
@@ -219,6 +245,52 @@ def test_a_scorer_with_only_a_keep_role_leaves_out_what_it_lacks(corpus, tmp_pat
     assert summary["embeddings"][0]["n"] == keep.sum()
     images = re.findall(r'<img src="data:image/png;base64,', page)
     assert len(images) == 4 + (4 if "gallery" not in summary["skipped"] else 0)  # embedding, distance, ARS, composition
+
+
+def fake_sheet(clip: Clip, robot: str, sheet: dict, distance: float) -> bytes:
+    """Stands in for a rendered contact sheet (no OpenGL needed), recording which clip it drew."""
+    sheets_drawn.append(clip.name)
+    return b"sheet of " + clip.name.encode()
+
+
+sheets_drawn: list[str] = []
+
+
+def test_a_rebuilt_report_draws_only_the_figures_whose_inputs_changed(corpus, tmp_path, monkeypatch):
+    shutil.copytree(corpus.path, tmp_path / "store.zarr")
+    store = Corpus.open(tmp_path / "store.zarr", writable=True)
+    scorer, out = stored_scorer(get_registry(), store), tmp_path / "report.html"
+    drawn = []
+    monkeypatch.setattr(cache, "figure_png", lambda figure: drawn.append(figure) or figure_png(figure))
+    monkeypatch.setattr(figures, "contact_sheet", fake_sheet)
+
+    def build() -> tuple[dict[str, str], set[str], dict[str, int]]:
+        """(each image of the page by its alt text, the clips of its contact sheets, the cached files' mtimes)."""
+        drawn.clear()
+        sheets_drawn.clear()
+        summary = build_report(Corpus.open(store.path), out, scorer=scorer, cache_figures=True)
+        images = {alt: src for src, alt in re.findall(r'<img src="([^"]+)" alt="([^"]+)"', out.read_text())}
+        files = {path.name: path.stat().st_mtime_ns for path in out.with_suffix(".figures").iterdir()}
+        # The folder holds this page's pictures, each once.
+        assert {base64.b64decode(src.split(",", 1)[1]) for src in images.values()} == {
+            path.read_bytes() for path in out.with_suffix(".figures").iterdir()}
+        picks = {entry[role]["clip"] for entry in summary["selections"] for role in ("most_complex", "least_complex")}
+        return images, picks, files
+
+    images, picks, files = build()
+    assert len(drawn) == 7 and sorted(sheets_drawn) == sorted(picks)
+    assert build() == (images, picks, files) and drawn == sheets_drawn == []  # nothing changed: nothing drawn
+
+    select_clips(store, make_sampler(get_registry(), {"type": "random", "count": 8, "embedding": "stats"}), "rand",
+                 scorer_roles(get_registry()))
+    changed, new_picks, new_files = build()
+    redrawn = {alt for alt in images if changed[alt] != images[alt]}
+    # The figures that show "rand": the embedding, the distances and the composition, and its contact sheets.
+    assert {alt for alt in redrawn if not alt.endswith("complex clip")} == {
+        "embeddings/stats over the kept train clips in 2-D", "composition",
+        "complexity against distance: coverage and spacing of each selection"}
+    assert len(drawn) == 3 and sorted(sheets_drawn) == sorted(new_picks - picks)
+    assert all(new_files[name] == files[name] for name in new_files.keys() & files.keys())  # the rest not rewritten
 
 
 def test_the_command_on_a_store_writes_beside_it(scored):
@@ -240,18 +312,32 @@ def test_the_command_on_a_run_directory_lists_its_stages(scored, tmp_path):
                                  "status": "done", "action": "ran", "outputs": {"columns": {"scores/x": "h"}},
                                  "seconds": 1.25, "finished": "2026-01-02T03:04:05+0000"},
                        "select.main": {"stage": "select", "key": "k2", "config_hash": "ef34", "status": "failed",
-                                       "error": "LimmtError: no embeddings"}}}
+                                       "error": "LimmtError: no embeddings"},
+                       "export.0": {"stage": "export", "status": "done",
+                                    "outputs": {"file": "exports/main-gmr_pkl/export.json", "clips": 2}},
+                       "export.1": {"stage": "export", "status": "done",
+                                    "outputs": {"file": "exports/gone-csv/export.json", "clips": 1}}},
+            "run_dir": str(folder)}
     (folder / LOCK_NAME).write_text(json.dumps(lock))
+    (folder / "exports" / "main-gmr_pkl").mkdir(parents=True)
+    (folder / "exports" / "main-gmr_pkl" / "export.json").write_text(json.dumps(
+        {"format": "gmr_pkl", "selection": "main", "fps": None, "clips": [{"name": "a"}, {"name": "b"}]}))
     result = run("report", folder)
     assert result.exit_code == 0, result.output
     page = (folder / "report.html").read_text()
     for shown in ("ab12cd", "1.2 s", "finished=2026-01-02T03:04:05+0000", "select.main",
-                  "error=LimmtError: no embeddings", "specs/demo.yaml (sha256 5f2a)"):
+                  "error=LimmtError: no embeddings", "specs/demo.yaml (sha256 5f2a)",
+                  "<td>exports/main-gmr_pkl/</td><td>gmr_pkl</td><td>main</td>", "<td>exports/gone-csv/</td>"):
         assert shown in page
+    assert (folder / "report.figures").is_dir()
     assert "scores/x" not in page  # outputs stay in the summary
     summary = json.loads((folder / "report.json").read_text())
     assert summary["run"]["stages"][0] == {"step": "score", **lock["stages"]["score"]}
     assert "run" not in summary["skipped"] and summary["store"] == str(folder / lock["store"])
+    assert summary["exports"] == [
+        {"step": "export.0", "status": "done", "folder": "exports/main-gmr_pkl", "format": "gmr_pkl",
+         "selection": "main", "clips": 2, "fps": None},
+        {"step": "export.1", "status": "missing", "folder": "exports/gone-csv"}]
 
     result = run("report", folder, "--out", tmp_path / "elsewhere" / "r.html")
     assert result.exit_code == 0 and (tmp_path / "elsewhere" / "r.json").is_file()
@@ -295,12 +381,14 @@ def test_selections_among_valid_or_all_clips_less_a_list_are_rebuilt_as_made(cor
         entries()
 
 
-def test_a_browser_shows_the_page_without_errors(report, tmp_path):
+@contextmanager
+def browsing(out: Path) -> Iterator[tuple[object, list[str]]]:
+    """The page ``out`` open in headless Chromium, from file:// (skipped where Chromium or playwright is absent),
+    with the errors its console and scripts report so far."""
     if not CHROMIUM.exists():
         pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
-    _, out = report
-    problems = []
+    problems: list[str] = []
     with sync_api.sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         try:
@@ -308,10 +396,91 @@ def test_a_browser_shows_the_page_without_errors(report, tmp_path):
             page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
             page.on("pageerror", lambda error: problems.append(str(error)))
             page.goto(out.resolve().as_uri())
-            widths = page.evaluate("Array.from(document.images, image => image.complete ? image.naturalWidth : 0)")
-            page.screenshot(path=tmp_path / "report.png", full_page=True)
+            yield page, problems
         finally:
             browser.close()
+
+
+def test_a_browser_shows_the_page_without_errors(report, tmp_path):
+    _, out = report
+    with browsing(out) as (page, problems):
+        widths = page.evaluate("Array.from(document.images, image => image.complete ? image.naturalWidth : 0)")
+        page.screenshot(path=tmp_path / "report.png", full_page=True)
     assert problems == []
     assert len(widths) >= 6 and all(width > 0 for width in widths)
     shutil.copyfile(tmp_path / "report.png", SCREENSHOT)
+
+
+def clip_table(page: str) -> dict[str, list]:
+    """The per-clip table as the page holds it: each column's values by its key, rows in the page's order."""
+    found = re.search(r'<script type="application/json" id="clips-data">(.*?)</script>', page, re.DOTALL)
+    assert found and "<" not in found.group(1)  # no text in it can close the script element
+    data = json.loads(found.group(1))
+    return {column["key"]: [row[i] for row in data["rows"]] for i, column in enumerate(data["columns"])}
+
+
+def test_the_clip_table_holds_every_clip_its_scores_and_selections(corpus, report):
+    summary, out = report
+    page = out.read_text()
+    table = clip_table(page)
+    terms = ["floating", "penetration", "velocity", "foot_sliding", "self_collision", "jerk"]
+    assert list(table) == ["name", "source", "split", "length_s", "behaviour", "artifact", "outcome", "s_phy", "keep",
+                           "reason", *terms, "complexity", "selections"]
+    assert summary["clips"] == {"clips": 40, "rows": 40, "columns": list(table)}
+    for header in ("S_phy", "length (s)", "jerk (100 rad/s³)", "reason", "selections"):
+        assert f">{header}</th>" in page
+    assert table["name"] == corpus.clip_column("name").tolist()
+    np.testing.assert_allclose(table["length_s"], corpus.clip_column("length") / corpus.clip_column("fps"),
+                               rtol=1e-5)
+    assert table["behaviour"] == corpus.read_column("labels/behaviour").tolist()
+    roles = scorer_roles(get_registry())
+    keep = corpus.read_column(roles["keep"])
+    assert table["keep"] == keep.tolist() and table["reason"] == corpus.read_column(roles["reason"]).tolist()
+    assert [outcome == "kept" for outcome in table["outcome"]] == keep.tolist()
+    np.testing.assert_allclose(table["s_phy"], corpus.read_column(roles["score"]), rtol=1e-5)
+    for term in terms:
+        np.testing.assert_allclose(table[term], corpus.read_column(f"scores/physics/{term}"), rtol=1e-5, atol=1e-12)
+    for name in ("auto", "rand", "hand"):
+        chosen = corpus.read_selection(name)
+        assert np.flatnonzero([name in cell for cell in table["selections"]]).tolist() == chosen.tolist()
+
+
+def test_a_large_store_s_table_holds_a_stable_sample_and_says_so(corpus, monkeypatch):
+    monkeypatch.setattr(clips, "TABLE_ROWS", 10)
+    gathered = Gathered(corpus, stored_scorer(get_registry(), corpus), None)
+    summary: dict = {}
+    body = clips.clip_table(gathered, summary)
+    names = clip_table(body)["name"]
+    assert summary["clips"]["rows"] == len(names) == 10 and "a stable sample of 10 of them" in body
+    assert names == [name for name in corpus.clip_column("name").tolist() if name in names]  # in store order
+    assert clip_table(clips.clip_table(gathered, {}))["name"] == names
+
+
+def test_the_report_s_table_filtered_and_sorted_in_headless_chromium(corpus, report):
+    _, out = report
+    roles = scorer_roles(get_registry())
+    names = corpus.clip_column("name")
+    score, keep = corpus.read_column(roles["score"]), corpus.read_column(roles["keep"])
+    expected = np.flatnonzero(~keep & (score < 95))
+    assert 0 < expected.size < 40
+    rows = "#clips-table tbody tr"
+    with browsing(out) as (page, problems):
+        everything = page.locator(rows).count(), page.text_content("#clips-status")
+        page.fill("#clips-filter", "keep == false and S_phy < 95")
+        shown = page.locator(f"{rows} td:first-child").all_text_contents()
+        status = page.text_content("#clips-status")
+        header = page.locator('#clips-table th[title="filter as s_phy"]')
+        header.click()
+        header.click()  # again: descending
+        highest = page.locator(f"{rows} td:first-child").first.text_content(), header.get_attribute("aria-sort")
+        page.fill("#clips-filter", "selections == rand")
+        in_rand = sorted(page.locator(f"{rows} td:first-child").all_text_contents())
+        page.fill("#clips-filter", "s_phy < ninety")
+        refused = page.locator(rows).count(), page.text_content("#clips-problem")
+    assert problems == []
+    assert everything == (40, "1–40 of 40 matching (40 in the table)")
+    assert sorted(shown) == sorted(names[expected].tolist())
+    assert status == f"1–{expected.size} of {expected.size} matching (40 in the table)"
+    assert highest == (names[expected[np.argmax(score[expected])]], "descending")
+    assert in_rand == sorted(names[corpus.read_selection("rand")].tolist())
+    assert refused == (0, 's_phy < needs a number, not "ninety"')

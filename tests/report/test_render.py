@@ -97,7 +97,7 @@ def test_an_mp4_has_one_frame_per_step_of_the_asked_rate(gl, store, tmp_path):
 def test_frames_are_height_by_width_rgb_from_any_scene_camera(gl):
     qpos = np.tile(load_mujoco("g1").qpos0, (2, 1))
     qpos[:, 2] = 0.79
-    for camera in (None, "track"):
+    for camera in (None, "track", render.Follow(distance=2.0, vertical=True)):
         images = list(render.render_frames(qpos, width=48, height=32, camera=camera))
         assert len(images) == 2
         assert images[0].shape == (32, 48, 3) and images[0].dtype == np.uint8
@@ -105,6 +105,57 @@ def test_frames_are_height_by_width_rgb_from_any_scene_camera(gl):
         render.render_frames(qpos, camera="side")
     with pytest.raises(LimmtError, match="1280x720"):
         render.render_frames(qpos, width=4000)
+
+
+def jump(frames: int = 60, apex: int = 37) -> Clip:
+    """A clip standing still but for its root, which rises 0.4 m to its highest at frame ``apex`` and lands."""
+    qpos = make_clip(frames=frames, fps=30.0, name="jump").qpos.copy()
+    qpos[:, 7:] = qpos[0, 7:]
+    qpos[:, 2] = 0.79 + 0.4 * np.clip(1 - ((np.arange(frames) - apex) / 8.0) ** 2, 0, None)
+    return Clip(name="jump", fps=30.0, qpos=qpos)
+
+
+def test_a_sheet_at_the_motion_s_extremes_shows_a_jump_s_apex():
+    clip = jump()
+    assert 37 not in render._even_indices(clip.length, 6)  # evenly spaced frames miss it
+    # On the ground from the start, joints still: the first frame is the lowest, fastest and farthest from the median
+    # pose too; the frames left over go to the middle of the longest gaps, in turn.
+    assert render.extreme_frames(clip, 6) == [(0, "start, lowest, fastest, extreme pose"), (18, ""), (27, ""),
+                                              (37, "highest"), (48, ""), (59, "end")]
+    assert dict(render.extreme_frames(clip, 3)) == {0: "start, lowest, fastest, extreme pose", 37: "highest",
+                                                    59: "end"}
+    assert render.extreme_frames(Clip(name="one", fps=30.0, qpos=clip.qpos[:1]), 6) == [
+        (0, "start, end, fastest, extreme pose")]
+
+
+def test_a_level_clip_has_no_highest_or_lowest_frame():
+    clip = make_clip(frames=40, fps=30.0)
+    qpos = clip.qpos.copy()
+    qpos[:, 2] = 0.79 + 0.01 * np.sin(np.arange(40))  # 2 cm of bob: noise, not a jump
+    labels = " ".join(why for _, why in render.extreme_frames(Clip(name="level", fps=30.0, qpos=qpos), 6))
+    assert "highest" not in labels and "lowest" not in labels and "fastest" in labels
+
+
+def test_a_contact_sheet_renders_the_extremes_labelled(tmp_path, monkeypatch):
+    shown = {}
+
+    def frames(qpos: np.ndarray, *, width: int, height: int, camera: object, robot: str) -> object:
+        shown.update(heights=qpos[:, 2].copy(), camera=camera)
+        return (np.full((height, width, 3), 128, np.uint8) for _ in qpos)
+
+    monkeypatch.setattr(render, "render_frames", frames)
+    out = tmp_path / "jump.png"
+    follow = render.Follow(distance=2.5, vertical=True)
+    render.contact_sheet(jump(), out, frames=4, columns=4, width=64, height=48, camera=follow, extremes=True)
+    assert shown["camera"] == follow and shown["heights"].max() == pytest.approx(1.19)  # the apex is among them
+    assert Image.open(out).size == (4 * 64, 48)
+
+
+def test_the_vertical_follow_camera_rises_with_the_root():
+    pose = np.zeros(36)
+    pose[:3] = (1.0, 2.0, 0.79 + 0.5)
+    assert render.Follow().lookat(pose) == pytest.approx((1.0, 2.0, 0.55))  # a video's floor does not bob
+    assert render.Follow(vertical=True).lookat(pose) == pytest.approx((1.0, 2.0, 1.05))
 
 
 def test_rendering_picks_egl_even_when_mujoco_was_imported_first(gl, tmp_path):

@@ -106,7 +106,7 @@ def test_an_export_replaces_the_previous_one_whole_or_not_at_all(corpus, tmp_pat
     export_clips(corpus, "gmr_pkl", out, selection=None)
     (out / "stale.pkl").write_bytes(b"")
     corpus.write_selection("two", [0, 2], _producer())
-    export_clips(corpus, "gmr_pkl", out, selection="two")
+    export_clips(corpus, "gmr_pkl", out, selection="two", force=True)
     assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "Run.pkl", "motions.yaml", "walk_1.pkl"])
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
@@ -120,7 +120,7 @@ def test_an_export_replaces_the_previous_one_whole_or_not_at_all(corpus, tmp_pat
 
     monkeypatch.setattr(GmrPkl, "write", failing)
     with pytest.raises(RuntimeError, match="disk full"):
-        export_clips(corpus, "gmr_pkl", out)
+        export_clips(corpus, "gmr_pkl", out, selection="two")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.zarr", "out"]  # no staging folder left
 
@@ -135,6 +135,29 @@ def test_a_folder_that_is_not_an_export_is_not_replaced(corpus, tmp_path):
         export_clips(corpus, "gmr_pkl", tmp_path / "file")
     (tmp_path / "empty").mkdir()
     assert export_clips(corpus, "gmr_pkl", tmp_path / "empty").clips == 5
+
+
+def test_another_export_is_replaced_only_when_forced_and_the_same_one_is_updated(corpus, tmp_path):
+    out = tmp_path / "out"
+    corpus.write_selection("main", [0, 1], _producer())
+    export_clips(corpus, "gmr_pkl", out, selection="main")
+    corpus.write_selection("main", [0, 1, 4], _producer())  # the same export, its clips changed: an update
+    assert export_clips(corpus, "gmr_pkl", out, selection="main").clips == 3
+    for other in ({"format_name": "unitree_csv", "selection": "main"}, {"format_name": "gmr_pkl", "selection": None}):
+        with pytest.raises(LimmtError) as refused:
+            export_clips(corpus, out=out, **other)
+        assert str(refused.value).startswith(f"{out} holds another export (gmr_pkl: selection 'main' of "
+                                             f"{corpus.path}; this one: ")
+        assert "replace it with --force" in str(refused.value)
+        assert json.loads((out / MANIFEST).read_text())["selection"] == "main"  # untouched
+    other_store = make_corpus(tmp_path / "d.zarr", [make_clip(seed=9)])
+    other_store.write_selection("main", [0], _producer())
+    with pytest.raises(LimmtError, match=f"this one: gmr_pkl: selection 'main' of {other_store.path}"):
+        export_clips(other_store, "gmr_pkl", out, selection="main")
+    assert export_clips(corpus, "unitree_csv", out, force=True).clips == 5
+    (out / MANIFEST).write_text("{not json")
+    with pytest.raises(LimmtError, match=f"its {MANIFEST} cannot be read; this one: unitree_csv: the kept clips"):
+        export_clips(corpus, "unitree_csv", out)
 
 
 class _ReadOnly(MotionFormat):
@@ -186,3 +209,8 @@ def test_cli_export(corpus, tmp_path):
     assert csv.exit_code == 2 and "read as 30 fps" in csv.stderr
     layout = run(corpus.path, "--format", "beyondmimic_npz", "--set", "layout=beyondmimic", "--out", tmp_path / "bm")
     assert layout.exit_code == 0 and np.load(tmp_path / "bm" / "jump.npz")["joint_pos"].shape[1] == 29
+    refused = run(corpus.path, "--format", "unitree_csv", "--out", tmp_path / "bm")
+    assert refused.exit_code == 2
+    assert f"Error: {tmp_path / 'bm'} holds another export (beyondmimic_npz" in refused.stderr
+    forced = run(corpus.path, "--format", "unitree_csv", "--out", tmp_path / "bm", "--force", "--json")
+    assert forced.exit_code == 0 and json.loads((tmp_path / "bm" / MANIFEST).read_text())["format"] == "unitree_csv"

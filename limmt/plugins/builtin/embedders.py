@@ -157,18 +157,22 @@ class PaeEmbedder(Embedder):
                 cut[filled : filled + hi - lo] = windows(features, length, stride, starts)
                 filled += hi - lo
             if on_progress is not None:
-                on_progress("windows", number + 1, len(clips), None)
+                on_progress("cutting windows", number + 1, len(clips), None, unit="clips")
         epochs, batches = config.epochs, -(-chosen.size // config.batch_size)
 
         def batch_done(done: int, count: int, loss: float) -> None:
+            # In windows trained on over all epochs (a short last batch counts what it holds), for a windows/s rate.
+            epoch, batch = divmod(done - 1, batches)
+            trained = epoch * chosen.size + min((batch + 1) * config.batch_size, chosen.size)
             if on_progress is not None:
-                on_progress(f"epoch {min(epochs, (done - 1) // batches + 1)}/{epochs}", done, count, loss)
+                on_progress(f"epoch {epoch + 1}/{epochs}", trained, epochs * chosen.size, loss, unit="windows")
 
         from limmt.stages.embed.pae import train_pae
 
         self._trained = train_pae(cut, self._network_config, on_batch=batch_done)
-        return {"windows": int(chosen.size), "of_windows": total, "final_loss": self._trained.final_loss,
-                "losses": self._trained.losses}
+        # Named to read as table rows (`limmt embed` prints the keys): the sample trained on, then all there were.
+        return {"windows_trained_on": int(chosen.size), "windows_in_training_clips": total,
+                "final_loss": self._trained.final_loss, "losses": self._trained.losses}
 
     def save(self, path: Path) -> None:
         self._model.save(path)

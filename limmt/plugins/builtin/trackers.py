@@ -200,7 +200,11 @@ class PdReplay(Tracker):
 
     def evaluate(self, artifact: Any, clips: list[Clip], workdir: Path) -> list[Rollout]:
         """:meth:`rollout` of each clip, in order (``artifact`` and ``workdir`` are not used)."""
-        return [self.rollout(clip) for clip in clips]
+        rollouts = []
+        for clip in clips:
+            rollouts.append(self.rollout(clip))
+            self.progress("evaluate", len(rollouts), len(clips), "rollouts")
+        return rollouts
 
     def rollout(self, clip: Clip) -> Rollout:
         """Replay one clip from its first frame; see the module for what is simulated and recorded."""

@@ -9,9 +9,9 @@ model), then ``embed`` every clip.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
@@ -21,9 +21,13 @@ from limmt.formats.corpus import Corpus
 from limmt.plugins.registry import Registry
 from limmt.robot.spec import RobotSpec, load_robot
 
-FitProgress = Callable[[str, int, int, float | None], None]
-"""Called while fitting with a stage label (e.g. "windows", "epoch"), the steps done, the steps in all, and the
-latest loss (None when the stage has none)."""
+
+class FitProgress(Protocol):
+    """Called while fitting with a stage label (e.g. "cutting windows", "epoch 3/10"), the steps done, the steps in
+    all (of the whole training, so that the share done and the time left can be told), the latest loss (None when
+    the stage has none) and, optionally, what a step is (the ``unit``, e.g. "windows"; default "steps")."""
+
+    def __call__(self, stage: str, done: int, total: int, loss: float | None, unit: str = "steps") -> None: ...
 
 
 class NoOptions(BaseModel):

@@ -88,16 +88,19 @@ class PhysicsConfig(BaseModel):
     @classmethod
     def _resolve_terms(cls, value: dict[str, dict[str, Any]], info: ValidationInfo) -> dict[str, dict[str, Any]]:
         known = registered_terms((info.context or {}).get("registry"))
-        for name in value:
-            if name not in known:
-                raise _settings_error(str(UnknownChoiceError("penalty term", name, list(known))))
+        # Every problem, each located below `terms` (pydantic puts the field's location in front of the locations
+        # of a ValidationError its validator raises), so that a spec's error points at the term's own key.
+        problems = [{"type": _settings_error(str(UnknownChoiceError("penalty term", name, list(known)))),
+                     "loc": (name,), "input": value[name]} for name in value if name not in known]
         resolved = {}
         for name, term in known.items():
             try:
                 resolved[name] = term.Config.model_validate(value.get(name, {})).model_dump(mode="json")
             except ValidationError as error:
-                problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or name}: {e['msg']}" for e in error.errors())
-                raise _settings_error(f"term {name!r}: {problems}") from None
+                problems += [{"type": _settings_error(e["msg"], e["type"]), "loc": (name, *e["loc"]),
+                              "input": e["input"]} for e in error.errors()]
+        if problems:
+            raise ValidationError.from_exception_data("terms", problems)
         return resolved
 
     @model_validator(mode="after")
@@ -131,10 +134,10 @@ def _costs(values: dict[str, float], losses: dict[str, float]) -> str:
     return ", ".join(f"{name} {values[name]:.3g} (-{loss:.1f})" for loss, name in worst)
 
 
-def _settings_error(message: str) -> PydanticCustomError:
+def _settings_error(message: str, kind: str = "term_settings") -> PydanticCustomError:
     # A custom error carries the message as it is (a ValueError gets "Value error, " put in front); passed as context,
-    # since pydantic would read braces in the message as placeholders.
-    return PydanticCustomError("term_settings", "{message}", {"message": message})
+    # since pydantic would read braces in the message as placeholders. ``kind``: the type of a term's own error, kept.
+    return PydanticCustomError(kind, "{message}", {"message": message})
 
 
 class PhysicsScorer(Scorer):

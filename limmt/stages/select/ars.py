@@ -8,6 +8,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+SMALL_SAMPLE = 50
+"""Candidates below which ARS, a PCA of their embeddings and FPS over them are degenerate: n points span at most
+n - 1 principal components, so d_eff is small whatever the motions are, and farthest points among a handful are
+simply all of them."""
+
+
+def small_sample(n: int) -> str | None:
+    """The warning that figures over ``n`` candidates carry (None from :data:`SMALL_SAMPLE` on): one sentence, the
+    same in ``limmt select``, ``limmt analyze ars`` and the report."""
+    if n >= SMALL_SAMPLE:
+        return None
+    return (f"small sample (n = {n} < {SMALL_SAMPLE} candidates): d_eff, the principal components and farthest point "
+            f"sampling are degenerate on so few and say little about the motions")
+
 
 @dataclass(frozen=True)
 class AdaptiveRatio:

@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from limmt.errors import LimmtError, PluginError
 from limmt.formats.producer import Producer
 from limmt.plugins.registry import Registry
-from limmt.stages.select.ars import AdaptiveRatio, adaptive_ratio
+from limmt.stages.select.ars import AdaptiveRatio, adaptive_ratio, small_sample
 from limmt.stages.select.complexity import COMPLEXITY_COLUMN, DEFAULT_ACCELERATION_WEIGHT, corpus_complexity
 from limmt.stages.select.exclusion import Exclusion, ExclusionMatch, match_exclusion
 
@@ -314,6 +314,8 @@ def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
     """How the clips ``run`` chose compare to its candidates, as JSON-ready values (what ``limmt select`` prints):
 
     - ``selection``, ``sampler``, ``candidates`` and ``chosen`` (counts), ``ars`` (the ARS figures, or None);
+    - ``small_sample``: the warning of :func:`~limmt.stages.select.ars.small_sample` when there are too few
+      candidates for ARS and the sampler's spread to mean much, else None;
     - ``pool`` (``kept``, ``valid`` or ``all``, see :func:`candidate_pool`) and ``split`` (None: any) the candidates
       were drawn from, and ``exclusion`` (None without a list): its ``names_file``, ``digest``, ``entries`` (distinct
       names), ``excluded`` (clips of the store it names), ``unmatched`` (entries naming no clip) and
@@ -328,6 +330,7 @@ def selection_summary(corpus: Corpus, run: SelectionRun, config: SamplerConfig,
     candidates = run.candidates
     summary: dict[str, Any] = {"selection": run.name, "sampler": run.sampler, "candidates": int(candidates.size),
                                "chosen": int(run.clips.size), "ars": dataclasses.asdict(run.ars) if run.ars else None,
+                               "small_sample": small_sample(int(candidates.size)),
                                "pool": candidate_pool(roles, config), "split": config.split,
                                "exclusion": _exclusion_summary(run.exclusion)}
     groups = {"source": corpus.clip_column("source")}

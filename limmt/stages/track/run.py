@@ -26,7 +26,7 @@ from limmt.plugins.registry import Registry
 from limmt.robot.spec import RobotSpec
 from limmt.stages.export import chosen_clips
 from limmt.stages.track import metrics
-from limmt.stages.track.tracker import make_tracker
+from limmt.stages.track.tracker import TrackProgress, make_tracker
 
 RESULTS = "metrics.json"
 """The file :func:`track` writes in its folder."""
@@ -67,16 +67,20 @@ def _configured(registry: Registry, settings: dict[str, Any], seed: int, robot: 
 
 def track(registry: Registry, settings: dict[str, Any], train: Sequence[Clip], test: Sequence[Clip], folder: Path,
           robot: RobotSpec, *, seeds: Sequence[int] = (0,), rule: str = metrics.DEFAULT_RULE,
-          labels: dict[str, Any] | None = None) -> TrackRun:
+          labels: dict[str, Any] | None = None, on_progress: TrackProgress | None = None) -> TrackRun:
     """Train the tracker of ``registry`` that ``settings`` names (a ``track:`` block: ``type`` and the tracker's
     settings) on ``train`` and evaluate it on ``test``, once per seed, in ``folder/seed-<seed>/{train,evaluate}``;
-    writes ``folder/metrics.json`` (with ``labels`` added, e.g. the selections' names) and returns the run."""
+    writes ``folder/metrics.json`` (with ``labels`` added, e.g. the selections' names) and returns the run.
+    ``on_progress`` gets what the tracker reports through ``Tracker.progress`` (each stage prefixed with
+    "seed N: " when there are several seeds)."""
     started = time.perf_counter()
     rule = metrics.termination_rule(rule).name
     runs, learns, name = [], True, str(settings.get("type", "pd-replay"))
     for seed in seeds:
         tracker = _configured(registry, settings, seed, robot)
         learns, name = tracker.learns, tracker.name
+        if on_progress is not None:
+            tracker.on_progress = on_progress if len(seeds) == 1 else _seeded(on_progress, seed)
         workdir = folder / f"seed-{seed}"
         (workdir / "train").mkdir(parents=True, exist_ok=True)
         (workdir / "evaluate").mkdir(parents=True, exist_ok=True)
@@ -95,6 +99,13 @@ def track(registry: Registry, settings: dict[str, Any], train: Sequence[Clip], t
                          + "\n")
     os.replace(temporary, result.results)
     return result
+
+
+def _seeded(on_progress: TrackProgress, seed: int) -> TrackProgress:
+    """``on_progress`` with each stage prefixed by the seed it is of."""
+    def report(stage: str, done: int, total: int, unit: str = "steps") -> None:
+        on_progress(f"seed {seed}: {stage}", done, total, unit)
+    return report
 
 
 @dataclass(frozen=True)
@@ -129,10 +140,10 @@ class TrackJob:
     rule: metrics.TerminationRule
     labels: dict[str, Any]
 
-    def run(self) -> TrackRun:
-        """Train on :attr:`train` and evaluate on :attr:`test` (see :func:`track`)."""
+    def run(self, on_progress: TrackProgress | None = None) -> TrackRun:
+        """Train on :attr:`train` and evaluate on :attr:`test`, telling ``on_progress`` (see :func:`track`)."""
         return track(self.registry, self.settings, self.train, self.test, self.workdir, self.robot,
-                     seeds=(self.seed,), rule=self.rule.name, labels=self.labels)
+                     seeds=(self.seed,), rule=self.rule.name, labels=self.labels, on_progress=on_progress)
 
 
 def prepare_track(registry: Registry, store: str | Path, tracker: str, settings: dict[str, Any] | None = None, *,

@@ -12,7 +12,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
@@ -64,13 +64,22 @@ class Rollout:
         return int(self.joint_error.shape[0])
 
 
+class TrackProgress(Protocol):
+    """Called while a tracker trains or evaluates with the stage ("train" or "evaluate"), the steps done, the steps
+    in all and what a step is (``unit``: "rollouts" in evaluate, one per test clip; what the tracker counts in
+    train, e.g. "iterations")."""
+
+    def __call__(self, stage: str, done: int, total: int, unit: str = "steps") -> None: ...
+
+
 class Tracker(ABC):
     """A motion-tracking trainer and evaluator.
 
     Subclasses set ``name``, ``version``, ``description`` and ``Config`` (a pydantic model that forbids unknown keys;
     the ``track:`` block of a spec validates against it), and implement :meth:`train` and :meth:`evaluate`. Set
     ``learns = False`` for a tracker that does not learn, so reports can say that its figures are a probe, not a
-    policy's.
+    policy's. :meth:`train` and :meth:`evaluate` may say how far they got with :meth:`progress` (``limmt track``
+    shows it); a tracker that does not is silent until it is done.
     """
 
     name: ClassVar[str]
@@ -78,6 +87,14 @@ class Tracker(ABC):
     description: ClassVar[str] = ""
     Config: ClassVar[type[BaseModel]] = NoOptions
     learns: ClassVar[bool] = True
+    on_progress: TrackProgress | None = None
+    """Where :meth:`progress` reports to; set by the runner (:func:`limmt.stages.track.run.track`)."""
+
+    def progress(self, stage: str, done: int, total: int, unit: str = "steps") -> None:
+        """Report ``done`` of ``total`` ``unit`` of ``stage`` ("train" or "evaluate"; in evaluate, count "rollouts",
+        one per test clip): call it after each step, e.g. each rollout."""
+        if self.on_progress is not None:
+            self.on_progress(stage, done, total, unit)
 
     def __init__(self, config: BaseModel | None = None, robot: RobotSpec | str = "g1") -> None:
         self.config = config if config is not None else self.Config()

@@ -45,7 +45,7 @@ def test_both_are_registered_and_pae_is_the_default():
 def test_a_clips_embedding_is_the_mean_of_its_windows_amplitudes_and_frequencies(scored):
     embedder = make_embedder(REGISTRY, SMALL)
     run = embed_corpus(scored, embedder, ROLES)
-    assert run.trained and run.fit["windows"] > 0 and np.isfinite(run.fit["final_loss"])
+    assert run.trained and run.fit["windows_trained_on"] > 0 and np.isfinite(run.fit["final_loss"])
     values = scored.read_column("embeddings/pae")
     assert values.shape == (scored.n_clips, 8)
     clip = scored.read_clip(3)

@@ -131,9 +131,9 @@ def test_settings_change_the_score(scorer):
 def test_bad_settings_name_the_choices():
     with pytest.raises(ValueError, match="unknown penalty term 'floatin'.*floating"):
         PhysicsConfig(terms={"floatin": {"weight": 1.0}})
-    with pytest.raises(ValueError, match="term 'floating'.*windw_s"):
+    with pytest.raises(ValueError, match=r"terms\.floating\.windw_s\n  Extra inputs"):
         PhysicsConfig(terms={"floating": {"windw_s": 1.0}})
-    with pytest.raises(ValueError, match="term 'jerk'.*weight"):
+    with pytest.raises(ValueError, match=r"terms\.jerk\.weight\n  Input should be greater than or equal to 0"):
         PhysicsConfig(terms={"jerk": {"weight": -1.0}})
 
 
