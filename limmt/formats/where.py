@@ -43,6 +43,8 @@ _STRING = re.compile(r"""'(?:[^'\\\n]|\\.)*'|"(?:[^"\\\n]|\\.)*\"""")
 _PATH = re.compile(r"(?<![\w./])[A-Za-z_]\w*(?:/[\w.]+)+")
 """Something written as a column path: name/name..."""
 _PLACEHOLDER = "_limmt_column_{}"
+_PLACEHOLDERS = re.compile(r"_limmt_column_\d+\b")
+"""A whole placeholder in unparsed source: `_limmt_column_1` must not match inside `_limmt_column_10`."""
 _BLANKS = str.maketrans("\n\r\t", "   ")
 """Line breaks and tabs read as spaces: an expression is one line, and its caret lines up under it."""
 _ALLOWED = ("comparisons (== != < <= > >=, in / not in (constants...)), and, or, not, unary minus, parentheses, "
@@ -228,10 +230,7 @@ class _Evaluator:
 
     def text(self, node: ast.AST) -> str:
         """The expression's own text of ``node`` (column paths as written)."""
-        source = ast.unparse(node)
-        for name, path in self.placeholders.items():
-            source = source.replace(name, path)
-        return source
+        return _PLACEHOLDERS.sub(lambda hit: self.placeholders.get(hit.group(), hit.group()), ast.unparse(node))
 
     def condition(self, node: ast.AST, role: str) -> np.ndarray | np.bool_:
         """A node that must be a condition: boolean (N,) or a boolean constant."""

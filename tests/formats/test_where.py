@@ -123,3 +123,13 @@ def test_an_unknown_height_compares_false(tmp_path: Path) -> None:
     np.testing.assert_array_equal(clips_where(human, "height > 1.6"), [0])
     np.testing.assert_array_equal(clips_where(human, "not height > 1.6"), [1, 2])
     np.testing.assert_array_equal(clips_where(human, 'gender == "male" or height < 1.6'), [2])
+
+
+def test_an_error_names_the_eleventh_column_as_written(tmp_path: Path) -> None:
+    # The eleventh column path stands in as `_limmt_column_10` while parsing; the message must not read it as the
+    # second one's placeholder followed by a 0.
+    corpus = write_corpus(tmp_path / "s.zarr", clips=4, seed=0)
+    corpus.write_columns({f"extra/c{i}": np.arange(4.0) for i in range(10)}, SCORER)
+    conditions = [f"extra/c{i} >= 0" for i in range(10)] + ['-labels/behaviour == 1']
+    with pytest.raises(LimmtError, match=r"unary minus takes a number, not labels/behaviour\n"):
+        clips_where(Corpus.open(corpus.path), " and ".join(conditions))
