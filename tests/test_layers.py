@@ -20,6 +20,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("limmt.plugins.builtin",),
     ("limmt.report",),
     ("limmt.pipeline",),
+    ("limmt.view",),
     ("limmt.cli", "limmt.__main__"),
     ("limmt.plugin_api", "limmt.testing"),
 )

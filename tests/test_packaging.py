@@ -10,6 +10,7 @@ import zipfile
 from pathlib import Path
 
 from limmt.plugins.scaffold import TEMPLATES
+from limmt.view.server import ASSETS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,6 +31,7 @@ def test_the_wheel_ships_robots_and_the_entry_points(tmp_path):
     assert "limmt/robots/g1/robot.yaml" in names and "limmt/robots/__init__.py" in names
     templates = {f"limmt/plugins/templates/{path.name}" for path in (ROOT / "limmt/plugins/templates").iterdir()}
     assert len(templates) == 2 + 2 * len(TEMPLATES) and templates <= set(names)  # what `limmt plugins new` copies
+    assert {f"limmt/view/assets/{name}" for name, _ in ASSETS.values()} <= set(names)  # the page of `limmt view`
     text = wheel.read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
     assert "limmt = limmt.__main__:main" in text and "limmt = limmt.testing" in text
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import click
 
 import limmt
-from limmt.cli import analyze, apply, corpus, embed, plugins, report, retarget, robot, score, select, spec, track
+from limmt.cli import analyze, apply, corpus, embed, plugins, report, retarget, robot, score, select, spec, track, view
 from limmt.cli.common import LimmtGroup
 
 
@@ -26,7 +26,7 @@ def cli(debug: bool) -> None:
 
 COMMANDS: tuple[click.Command, ...] = (
     corpus.corpus, robot.robot, retarget.retarget, score.score, embed.embed, select.select, analyze.analyze,
-    track.track, apply.apply_spec, report.report, spec.spec, plugins.plugins,
+    track.track, apply.apply_spec, report.report, spec.spec, plugins.plugins, view.view,
 )
 """The built-in commands and groups, each from its module; Click lists them by name."""
 

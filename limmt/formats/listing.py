@@ -28,12 +28,14 @@ class ClipListing:
 
     Attributes:
         columns: path -> (n,) values of the listed clips, in the order asked.
+        indices: (n,) int64 the listed clips' indices in the store, in the listed order.
         headers: path -> its shortest name among the store's columns (``s_phy``), for a table's header.
         matched: how many clips the ``where`` condition holds for (every clip without one), before ``limit``.
         total: the store's clips.
     """
 
     columns: dict[str, np.ndarray]
+    indices: np.ndarray
     headers: dict[str, str]
     matched: int
     total: int
@@ -58,9 +60,9 @@ class ClipListing:
 
 
 def list_clips(corpus: Corpus, *, columns: Sequence[str] | None = None, where: str | None = None,
-               sort: str | None = None, limit: int | None = None) -> ClipListing:
+               sort: str | None = None, offset: int = 0, limit: int | None = None) -> ClipListing:
     """The clips of ``corpus`` for which ``where`` holds (see :mod:`limmt.formats.where`), sorted by ``sort``, the
-    first ``limit`` of them, with ``columns``.
+    ``limit`` of them from the ``offset``-th on, with ``columns``.
 
     Args:
         corpus: the store.
@@ -70,7 +72,8 @@ def list_clips(corpus: Corpus, *, columns: Sequence[str] | None = None, where: s
         where: a condition on each clip; default: every clip.
         sort: ``COLUMN``, ``COLUMN:asc`` or ``COLUMN:desc``: the clips in that column's order (stable; NaN last
             either way); default: the store's order.
-        limit: list at most this many clips (after ``where`` and ``sort``).
+        offset: skip this many of the clips ``where`` and ``sort`` give (a page of a table past the first).
+        limit: list at most this many clips (after ``where``, ``sort`` and ``offset``).
 
     Raises:
         LimmtError: an unknown or ambiguous column (naming the option, and listing the columns or the candidates),
@@ -89,8 +92,8 @@ def list_clips(corpus: Corpus, *, columns: Sequence[str] | None = None, where: s
             raise LimmtError(f"--sort {sort!r}: the direction after ':' must be asc or desc")
         key = known.read(corpus, _resolved(known.names, name, "--sort"))[chosen]
         chosen = chosen[_order(key, descending=direction == "desc")]
-    chosen = chosen[:limit]
-    return ClipListing(columns={path: known.read(corpus, path)[chosen] for path in paths},
+    chosen = chosen[offset:][:limit]
+    return ClipListing(columns={path: known.read(corpus, path)[chosen] for path in paths}, indices=chosen,
                        headers={path: known.names.short(path) for path in paths}, matched=matched,
                        total=corpus.n_clips)
 

@@ -1,0 +1,199 @@
+"""The data answers of ``limmt view``: what the page asks the server for, answered from one open corpus store.
+
+Each answer is plain data (JSON-ready dicts, or the bytes of a clip's frames); :mod:`limmt.view.server` turns the
+requests into calls here and the answers and errors into HTTP. The table's rows come from
+:func:`limmt.formats.listing.list_clips`, so a filter is a ``limmt corpus ls --where`` expression and a sort its
+``--sort``: the page has no filter language of its own.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from limmt.errors import LimmtError
+from limmt.formats.corpus import Corpus
+from limmt.formats.listing import list_clips
+from limmt.formats.where import columns_of
+from limmt.jsonable import jsonable
+from limmt.pipeline.lock import locate_run
+from limmt.plugins import get_registry
+from limmt.stages.score.scorer import scorer_roles
+
+PAGE_LIMIT = 1000
+"""The most rows one ``/api/clips`` answer holds: a page of the table, never the whole store."""
+DEFAULT_LIMIT = 100
+"""The rows of a page when the request names no ``limit``."""
+CLIPS_PARAMETERS = ("offset", "limit", "sort", "where", "columns")
+"""The query parameters ``/api/clips`` takes."""
+
+
+class NotFound(LimmtError):
+    """What a request asks for is not there (a clip index past the store's end): HTTP 404, not 400."""
+
+
+@dataclass(frozen=True)
+class Frames:
+    """A clip's frames as the qpos endpoint sends them.
+
+    Attributes:
+        data: the (T, nq) float32 qpos rows, little-endian, row after row (root position in m, root quaternion
+            wxyz, joint angles in rad).
+        shape: (T, nq).
+        fps: frames per second.
+    """
+
+    data: bytes
+    shape: tuple[int, int]
+    fps: float
+
+
+class ViewData:
+    """The answers about one corpus store, safe to call from the server's request threads.
+
+    Args:
+        corpus: the store, opened read-only.
+        selection: a selection the table starts filtered to (``--selection``), or None.
+        run_dir: the run directory of ``limmt apply`` the store was found through, or None.
+    """
+
+    def __init__(self, corpus: Corpus, *, selection: str | None = None, run_dir: Path | None = None) -> None:
+        if selection is not None:
+            corpus.read_selection(selection)  # an unknown name fails here, listing the store's selections
+        self.corpus = corpus
+        self.selection = selection
+        self.run_dir = run_dir
+        # The Corpus caches columns in plain dicts and reads shards through one file reader: one answer at a time.
+        self._lock = threading.Lock()
+
+    @classmethod
+    def open(cls, target: Path, *, selection: str | None = None) -> ViewData:
+        """The answers about the store at ``target``, or about the store of the run directory ``target`` (it holds
+        the ``limmt.lock`` that ``limmt apply`` writes).
+
+        Raises:
+            LimmtError: ``target`` is neither, or ``selection`` is not one of the store's selections.
+        """
+        store, lock, _ = locate_run(target)
+        return cls(Corpus.open(store), selection=selection, run_dir=Path(target) if lock is not None else None)
+
+    def roles(self) -> dict[str, str] | None:
+        """The physics scorer's roles (``keep``, ``reason``, ``score``, ...) -> their column paths, those the store
+        holds; None when Stage I has not scored it (it holds no ``keep`` column)."""
+        stored = {info.path for info in self.corpus.columns()}
+        roles = scorer_roles(get_registry())
+        if roles["keep"] not in stored:
+            return None
+        return {role: path for role, path in roles.items() if path in stored}
+
+    def corpus_info(self) -> dict[str, Any]:
+        """``/api/corpus``: the store's name, path, kind and subject (robot or skeleton), counts, the table's
+        columns (path and header) in their default order, the derived columns, the selections, the scorer's roles
+        (None if unscored), the selection the table starts filtered to and the run directory (None if none)."""
+        with self._lock:
+            summary = self.corpus.summary()
+            known = columns_of(self.corpus)
+            table = [*self.corpus.scalar_column_names(), *known.selections]
+            return jsonable({
+                "name": self.corpus.path.name, "path": summary["path"], "kind": summary["kind"],
+                "subject": summary.get("robot") or summary["skeleton"]["name"],
+                "clips": summary["clips"], "frames": summary["frames"], "duration_s": summary["duration_s"],
+                "table": [{"path": path, "header": known.names.short(path)} for path in table],
+                "columns": [{"path": info.path, "shape": list(info.shape), "dtype": info.dtype}
+                            for info in self.corpus.columns()],
+                "selections": [{"name": info.name, "size": info.size} for info in self.corpus.selections()],
+                "roles": self.roles(), "selection": self.selection,
+                "run_dir": None if self.run_dir is None else str(self.run_dir), "page_limit": PAGE_LIMIT,
+            })
+
+    def clips(self, query: Mapping[str, str]) -> dict[str, Any]:
+        """``/api/clips``: one page of the clip table.
+
+        Args:
+            query: the request's parameters: ``offset`` (default 0) and ``limit`` (default :data:`DEFAULT_LIMIT`,
+                at most :data:`PAGE_LIMIT`), ``sort`` (``COLUMN[:asc|desc]``), ``where`` (an expression of
+                :mod:`limmt.formats.where`) and ``columns`` (comma-separated names), as ``limmt corpus ls`` takes
+                them.
+
+        Returns:
+            ``offset``, ``limit``, ``matched`` (clips ``where`` holds for), ``total``, ``columns`` (path and
+            header of each), ``indices`` (each row's clip index in the store) and ``rows`` (one list of values per
+            clip, in the columns' order; NaN as null).
+
+        Raises:
+            LimmtError: an unknown parameter, an offset or limit out of range, or any error of ``list_clips`` (a bad
+                ``where`` gives its message, caret and all).
+        """
+        unknown = sorted(set(query) - set(CLIPS_PARAMETERS))
+        if unknown:
+            raise LimmtError(f"unknown query parameter {unknown[0]!r}; /api/clips takes {', '.join(CLIPS_PARAMETERS)}")
+        offset = _count(query, "offset", default=0, least=0)
+        limit = _count(query, "limit", default=DEFAULT_LIMIT, least=1, most=PAGE_LIMIT)
+        where = query.get("where", "").strip() or None
+        names = [name for name in query.get("columns", "").split(",") if name.strip()] or None
+        with self._lock:
+            listing = list_clips(self.corpus, columns=names, where=where, sort=query.get("sort") or None,
+                                 offset=offset, limit=limit)
+            return {"offset": offset, "limit": limit, "matched": listing.matched, "total": listing.total,
+                    "columns": [{"path": path, "header": header} for path, header in listing.headers.items()],
+                    "indices": listing.indices.tolist(),
+                    "rows": jsonable([list(row.values()) for row in listing.rows()])}
+
+    def clip(self, index: int) -> dict[str, Any]:
+        """``/api/clip/<index>``: the clip's every column a ``where`` may name (path -> value, selections as
+        booleans) with their headers, its frame count and fps, and Stage I's ``keep`` and ``reason`` for it (None
+        where the store is unscored).
+
+        Raises:
+            NotFound: ``index`` is past the store's clips.
+        """
+        with self._lock:
+            self._check_index(index)
+            known = columns_of(self.corpus)
+            values = {path: known.read(self.corpus, path)[index] for path in known.names.paths}
+            roles = self.roles() or {}
+            keep, reason = (values[roles[role]] if role in roles else None for role in ("keep", "reason"))
+            return jsonable({
+                "index": index, "name": values["name"], "frames": values["length"], "fps": values["fps"],
+                "keep": keep, "reason": reason,
+                "columns": values, "headers": {path: known.names.short(path) for path in values},
+            })
+
+    def qpos(self, index: int) -> Frames:
+        """``/api/clip/<index>/qpos``: the clip's qpos, read from the store now (frames are never held for the
+        table).
+
+        Raises:
+            NotFound: ``index`` is past the store's clips.
+            LimmtError: a human store, whose frames are joint poses, not qpos.
+        """
+        with self._lock:
+            self._check_index(index)
+            if self.corpus.kind != "robot":
+                raise LimmtError(f"{self.corpus.path} holds human motion (joint poses), not robot qpos")
+            start = int(self.corpus.clip_column("start")[index])
+            length = int(self.corpus.clip_column("length")[index])
+            frames = np.ascontiguousarray(self.corpus.read_frames(start, start + length), dtype="<f4")
+            return Frames(frames.tobytes(), (frames.shape[0], frames.shape[1]),
+                          float(self.corpus.clip_column("fps")[index]))
+
+    def _check_index(self, index: int) -> None:
+        if not 0 <= index < self.corpus.n_clips:
+            raise NotFound(f"no clip {index}: {self.corpus.path.name} has clips 0 to {self.corpus.n_clips - 1}")
+
+
+def _count(query: Mapping[str, str], name: str, *, default: int, least: int, most: int | None = None) -> int:
+    """The whole number the parameter ``name`` gives (``default`` when absent), from ``least`` to ``most`` (no
+    bound when None); an error naming the parameter otherwise."""
+    if name not in query:
+        return default
+    text = query[name].strip()
+    if not text.isdigit() or int(text) < least or (most is not None and int(text) > most):
+        bound = f"from {least}" + ("" if most is None else f" to {most}")
+        raise LimmtError(f"{name}={query[name]!r}: must be a whole number {bound}")
+    return int(text)
