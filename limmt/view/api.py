@@ -8,6 +8,7 @@ requests into calls here and the answers and errors into HTTP. The table's rows 
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -23,7 +24,9 @@ from limmt.formats.where import columns_of
 from limmt.jsonable import jsonable
 from limmt.pipeline.lock import locate_run
 from limmt.plugins import get_registry
-from limmt.stages.score.scorer import scorer_roles
+from limmt.stages.score.physics import PhysicsScorer
+from limmt.stages.score.scorer import scorer_roles, stored_scorer
+from limmt.view.traces import clip_traces
 
 PAGE_LIMIT = 1000
 """The most rows one ``/api/clips`` answer holds: a page of the table, never the whole store."""
@@ -39,17 +42,17 @@ class NotFound(LimmtError):
 
 @dataclass(frozen=True)
 class Frames:
-    """A clip's frames as the qpos endpoint sends them.
+    """A clip's frames as the qpos and poses endpoints send them.
 
     Attributes:
-        data: the (T, nq) float32 qpos rows, little-endian, row after row (root position in m, root quaternion
-            wxyz, joint angles in rad).
-        shape: (T, nq).
+        data: the float32 array, little-endian, row after row: (T, nq) qpos (root position in m, root quaternion
+            wxyz, joint angles in rad) or (T, B, 7) body poses (:func:`limmt.view.scene.clip_poses`).
+        shape: the array's shape, (T, nq) or (T, B, 7).
         fps: frames per second.
     """
 
     data: bytes
-    shape: tuple[int, int]
+    shape: tuple[int, ...]
     fps: float
 
 
@@ -70,6 +73,9 @@ class ViewData:
         self.run_dir = run_dir
         # The Corpus caches columns in plain dicts and reads shards through one file reader: one answer at a time.
         self._lock = threading.Lock()
+        # The scorer that replays clips for their traces, built on first use; its replayer's buffers are one clip's.
+        self._scorer: PhysicsScorer | None = None
+        self._replaying = threading.Lock()
 
     @classmethod
     def open(cls, target: Path, *, selection: str | None = None) -> ViewData:
@@ -181,6 +187,72 @@ class ViewData:
             frames = np.ascontiguousarray(self.corpus.read_frames(start, start + length), dtype="<f4")
             return Frames(frames.tobytes(), (frames.shape[0], frames.shape[1]),
                           float(self.corpus.clip_column("fps")[index]))
+
+    @functools.cached_property
+    def robot_mesh(self) -> bytes:
+        """``/api/robot/mesh``: the store's robot as triangle meshes per body (:func:`limmt.view.scene.encode_meshes`),
+        built on first asking and kept for the server's life (two first askings at once build it twice, which is
+        harmless).
+
+        Raises:
+            LimmtError: a human store, which has no robot.
+        """
+        if self.corpus.kind != "robot":
+            raise LimmtError(f"{self.corpus.path} holds human motion: it has no robot to draw")
+        # Imported here: MuJoCo takes a good part of a second to load, and the table must not wait for it.
+        from limmt.robot.model import load_mujoco
+        from limmt.view.scene import body_meshes, encode_meshes
+
+        return encode_meshes(body_meshes(load_mujoco(self.corpus.robot_name, scene=False)))
+
+    def poses(self, index: int) -> Frames:
+        """``/api/clip/<index>/poses``: the (T, B, 7) pose of each body of :attr:`robot_mesh` in each frame
+        (:func:`limmt.view.scene.clip_poses`), from the clip's stored qpos.
+
+        Raises:
+            NotFound: ``index`` is past the store's clips.
+            LimmtError: a human store.
+        """
+        from limmt.view.scene import clip_poses
+
+        frames = self.qpos(index)
+        poses = clip_poses(np.frombuffer(frames.data, dtype="<f4").reshape(frames.shape), self.corpus.robot_name)
+        return Frames(poses.astype("<f4").tobytes(), poses.shape, frames.fps)
+
+    def traces(self, index: int) -> dict[str, Any]:
+        """``/api/clip/<index>/traces``: the clip's per-frame Stage I traces (:mod:`limmt.view.traces`), replayed
+        now by the physics scorer as it scored the store (with its defaults on an unscored store, which gets no
+        worst window and no drop).
+
+        Raises:
+            NotFound: ``index`` is past the store's clips.
+            LimmtError: a human store (Stage I scores robot clips), or a store scored by a scorer other than
+                ``physics``.
+        """
+        with self._lock:
+            self._check_index(index)
+            if self.corpus.kind != "robot":
+                raise LimmtError(f"{self.corpus.path.name} holds human motion: Stage I's traces are of robot clips "
+                                 f"(retarget it with `limmt retarget` first)")
+            if self._scorer is None:
+                scorer = stored_scorer(get_registry(), self.corpus, or_defaults=True)
+                if not isinstance(scorer, PhysicsScorer):
+                    raise LimmtError(f"the traces are those of the physics scorer, not of {scorer.name!r}")
+                self._scorer = scorer
+            clip = self.corpus.read_clip(index)
+            roles = self.roles() or {}
+            keep, start_s = (self._value(roles.get(role), index) for role in ("keep", "worst_window_start"))
+        with self._replaying:
+            traces = clip_traces(self._scorer, clip.qpos, clip.fps, worst_window_start_s=start_s,
+                                 dropped=keep is not None and not keep)
+        return jsonable({"index": index, "name": clip.name, **traces.as_json()})
+
+    def _value(self, path: str | None, index: int) -> Any:
+        """The clip's value in the column ``path``; None for no column, or one written before the clip was added."""
+        if path is None:
+            return None
+        values = self.corpus.read_column(path)
+        return values[index].item() if index < values.shape[0] else None
 
     def _check_index(self, index: int) -> None:
         if not 0 <= index < self.corpus.n_clips:

@@ -6,6 +6,10 @@ Routes (GET only):
 - ``/api/corpus``, ``/api/clips?...``, ``/api/clip/<index>``: JSON (:class:`~limmt.view.api.ViewData`);
 - ``/api/clip/<index>/qpos``: the clip's (T, nq) float32 little-endian qpos, with ``X-Limmt-Shape: T,nq`` and
   ``X-Limmt-Fps`` headers.
+- ``/api/clip/<index>/traces``: JSON, the clip's per-frame Stage I traces (:mod:`limmt.view.traces`).
+- ``/api/robot/mesh``: the robot's triangle meshes per body, in the binary layout of :mod:`limmt.view.scene`;
+- ``/api/clip/<index>/poses``: the clip's (T, B, 7) float32 little-endian body poses (position m, quaternion wxyz),
+  with ``X-Limmt-Shape: T,B,7`` and ``X-Limmt-Fps`` headers.
 
 Nothing else: the request's path is only ever compared with these, never joined to a file path, so no request can
 reach the file system. Errors are JSON ``{"message": ...}``: 400 for a bad request (a ``where`` that does not parse
@@ -35,9 +39,12 @@ ASSETS: dict[str, tuple[str, str]] = {
     "/": ("index.html", "text/html; charset=utf-8"),
     "/view.js": ("view.js", "text/javascript; charset=utf-8"),
     "/view.css": ("view.css", "text/css; charset=utf-8"),
+    "/traces.js": ("traces.js", "text/javascript; charset=utf-8"),
+    "/player.js": ("player.js", "text/javascript; charset=utf-8"),
+    "/player.css": ("player.css", "text/css; charset=utf-8"),
 }
 """Route -> (file in ``limmt/view/assets``, content type): every file the server ever sends."""
-_CLIP = re.compile(r"/api/clip/(\d{1,12})(/qpos)?")
+_CLIP = re.compile(r"/api/clip/(\d{1,12})(/qpos|/traces|/poses)?")
 _SECURITY_HEADERS = {
     "X-Content-Type-Options": "nosniff",
     # The page loads nothing from elsewhere: it works offline, and a clip name can never pull in a script.
@@ -120,8 +127,12 @@ class _Handler(BaseHTTPRequestHandler):
             self._json(data.corpus_info())
         elif route == "/api/clips":
             self._json(data.clips(dict(parse_qsl(split.query, keep_blank_values=True))))
+        elif clip is not None and clip.group(2) == "/traces":
+            self._json(data.traces(int(clip.group(1))))
+        elif route == "/api/robot/mesh":
+            self._send(data.robot_mesh, "application/octet-stream")
         elif clip is not None and clip.group(2):
-            frames = data.qpos(int(clip.group(1)))
+            frames = (data.poses if clip.group(2) == "/poses" else data.qpos)(int(clip.group(1)))
             self._send(frames.data, "application/octet-stream",
                        {"X-Limmt-Shape": ",".join(map(str, frames.shape)), "X-Limmt-Fps": repr(frames.fps)})
         elif clip is not None:

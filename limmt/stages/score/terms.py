@@ -109,17 +109,17 @@ class VelocityViolation(PenaltyTerm):
     Config = VelocityConfig
 
     def __call__(self, replay: Replay, robot: RobotSpec) -> float:
-        excess, count = self._per_frame(replay, robot)
+        excess, count = self.per_frame(replay, robot)
         return float(excess.sum() / count.sum()) if count.any() else 0.0
 
     def windows(self, replay: Replay, robot: RobotSpec, starts: np.ndarray, length: int) -> np.ndarray:
-        excess, count = self._per_frame(replay, robot)
+        excess, count = self.per_frame(replay, robot)
         # Window sums of the excess and of the samples over, from the per-frame ones.
         total, samples = window_means(excess, starts, length), window_means(count, starts, length)
         return np.divide(total, samples, out=np.zeros_like(total), where=samples > 0)
 
     @staticmethod
-    def _per_frame(replay: Replay, robot: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
+    def per_frame(replay: Replay, robot: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
         """(T,) per frame, the summed excess of the joints over their limits (rad/s) and how many are over."""
         def compute() -> tuple[np.ndarray, np.ndarray]:
             excess = np.abs(replay.joint_vel) - robot.velocity_limits

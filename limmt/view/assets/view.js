@@ -98,6 +98,7 @@ async function choose(index) {
     if (index !== state.chosen) return; // another row was clicked meanwhile: its answer fills the panel
     showError(null);
     $("panel").hidden = false;
+    document.dispatchEvent(new CustomEvent("limmt:open", { detail: { index } })); // the player loads the clip
     $("clip-name").textContent = clip.name;
     const reason = $("clip-reason");
     reason.classList.toggle("dropped", clip.keep === false);
