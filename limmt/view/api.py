@@ -26,6 +26,7 @@ from limmt.pipeline.lock import locate_run
 from limmt.plugins import get_registry
 from limmt.stages.score.physics import PhysicsScorer
 from limmt.stages.score.scorer import scorer_roles, stored_scorer
+from limmt.view.human import on_timeline, skeleton_info
 from limmt.view.traces import clip_traces
 
 PAGE_LIMIT = 1000
@@ -42,12 +43,13 @@ class NotFound(LimmtError):
 
 @dataclass(frozen=True)
 class Frames:
-    """A clip's frames as the qpos and poses endpoints send them.
+    """A clip's frames as the qpos, poses, joints and beside endpoints send them.
 
     Attributes:
         data: the float32 array, little-endian, row after row: (T, nq) qpos (root position in m, root quaternion
-            wxyz, joint angles in rad) or (T, B, 7) body poses (:func:`limmt.view.scene.clip_poses`).
-        shape: the array's shape, (T, nq) or (T, B, 7).
+            wxyz, joint angles in rad), (T, B, 7) body poses (:func:`limmt.view.scene.clip_poses`) or (T, J, 3)
+            human joint positions (m, z up).
+        shape: the array's shape, (T, nq), (T, B, 7) or (T, J, 3).
         fps: frames per second.
     """
 
@@ -63,14 +65,28 @@ class ViewData:
         corpus: the store, opened read-only.
         selection: a selection the table starts filtered to (``--selection``), or None.
         run_dir: the run directory of ``limmt apply`` the store was found through, or None.
+        report: the HTML report of that run, or None (no run directory, or no report written in it).
+        beside: a human store whose clips ``corpus``'s robot clips were retargeted from (``--beside``), or None.
+
+    Raises:
+        LimmtError: ``beside`` is given but ``corpus`` is not a robot store or ``beside`` not a human one.
     """
 
-    def __init__(self, corpus: Corpus, *, selection: str | None = None, run_dir: Path | None = None) -> None:
+    def __init__(self, corpus: Corpus, *, selection: str | None = None, run_dir: Path | None = None,
+                 report: Path | None = None, beside: Corpus | None = None) -> None:
         if selection is not None:
             corpus.read_selection(selection)  # an unknown name fails here, listing the store's selections
         self.corpus = corpus
         self.selection = selection
         self.run_dir = run_dir
+        self.report = report
+        if beside is not None and corpus.kind != "robot":
+            raise LimmtError(f"--beside draws a robot clip beside its human source, but {corpus.path} holds human "
+                             f"motion; give the robot store as STORE and the human store as --beside")
+        if beside is not None and beside.kind != "human":
+            raise LimmtError(f"--beside {beside.path} holds robot clips; give the human store the robot clips were "
+                             f"retargeted from")
+        self.beside = beside
         # The Corpus caches columns in plain dicts and reads shards through one file reader: one answer at a time.
         self._lock = threading.Lock()
         # The scorer that replays clips for their traces, built on first use; its replayer's buffers are one clip's.
@@ -78,15 +94,24 @@ class ViewData:
         self._replaying = threading.Lock()
 
     @classmethod
-    def open(cls, target: Path, *, selection: str | None = None) -> ViewData:
+    def open(cls, target: Path, *, selection: str | None = None, beside: Path | None = None) -> ViewData:
         """The answers about the store at ``target``, or about the store of the run directory ``target`` (it holds
-        the ``limmt.lock`` that ``limmt apply`` writes).
+        the ``limmt.lock`` that ``limmt apply`` writes), with that run's report where it holds one, and the human
+        store at ``beside`` (None: none).
 
         Raises:
-            LimmtError: ``target`` is neither, or ``selection`` is not one of the store's selections.
+            LimmtError: ``target`` is neither, ``selection`` is not one of the store's selections, or ``beside`` is
+                not a store, or not a human store beside a robot one.
         """
-        store, lock, _ = locate_run(target)
-        return cls(Corpus.open(store), selection=selection, run_dir=Path(target) if lock is not None else None)
+        store, lock, default_report = locate_run(target)
+        human = None if beside is None else Corpus.open(beside)
+        if lock is None:
+            return cls(Corpus.open(store), selection=selection, beside=human)
+        # The report step records its file: a spec's `report.out` may name another than report.html.
+        recorded = lock.get("stages", {}).get("report", {}).get("outputs", {}).get("file")
+        report = Path(target) / recorded if isinstance(recorded, str) else default_report
+        return cls(Corpus.open(store), selection=selection, run_dir=Path(target),
+                   report=report if report.is_file() else None, beside=human)
 
     def roles(self) -> dict[str, str] | None:
         """The physics scorer's roles (``keep``, ``reason``, ``score``, ...) -> their column paths, those the store
@@ -100,7 +125,9 @@ class ViewData:
     def corpus_info(self) -> dict[str, Any]:
         """``/api/corpus``: the store's name, path, kind and subject (robot or skeleton), counts, the table's
         columns (path and header) in their default order, the derived columns, the selections, the scorer's roles
-        (None if unscored), the selection the table starts filtered to and the run directory (None if none)."""
+        (None if unscored), the selection the table starts filtered to, the run directory and its report's file
+        (each None if none), a human store's ``skeleton`` (:func:`limmt.view.human.skeleton_info`; None for a robot
+        store) and the ``beside`` store's name, path and skeleton (None without ``--beside``)."""
         with self._lock:
             summary = self.corpus.summary()
             known = columns_of(self.corpus)
@@ -114,7 +141,12 @@ class ViewData:
                             for info in self.corpus.columns()],
                 "selections": [{"name": info.name, "size": info.size} for info in self.corpus.selections()],
                 "roles": self.roles(), "selection": self.selection,
-                "run_dir": None if self.run_dir is None else str(self.run_dir), "page_limit": PAGE_LIMIT,
+                "skeleton": skeleton_info(self.corpus.skeleton) if self.corpus.kind == "human" else None,
+                "beside": None if self.beside is None else {
+                    "name": self.beside.path.name, "path": str(self.beside.path),
+                    "skeleton": skeleton_info(self.beside.skeleton)},
+                "run_dir": None if self.run_dir is None else str(self.run_dir),
+                "report": None if self.report is None else str(self.report), "page_limit": PAGE_LIMIT,
             })
 
     def clips(self, query: Mapping[str, str]) -> dict[str, Any]:
@@ -219,6 +251,47 @@ class ViewData:
         poses = clip_poses(np.frombuffer(frames.data, dtype="<f4").reshape(frames.shape), self.corpus.robot_name)
         return Frames(poses.astype("<f4").tobytes(), poses.shape, frames.fps)
 
+    def joints(self, index: int) -> Frames:
+        """``/api/clip/<index>/joints``: a human store's clip as (T, J, 3) joint positions (m, z up), in the order of
+        the skeleton's joints.
+
+        Raises:
+            NotFound: ``index`` is past the store's clips.
+            LimmtError: a robot store, whose frames are qpos.
+        """
+        with self._lock:
+            self._check_index(index)
+            if self.corpus.kind != "human":
+                raise LimmtError(f"{self.corpus.path.name} holds robot clips (qpos), not joint positions; its body "
+                                 f"poses are /api/clip/{index}/poses")
+            motion = self.corpus.read_human(index)
+        positions = np.ascontiguousarray(motion.positions, dtype="<f4")
+        return Frames(positions.tobytes(), positions.shape, float(motion.fps))
+
+    def beside_joints(self, index: int) -> Frames:
+        """``/api/clip/<index>/beside``: the joints of the human clip robot clip ``index`` was retargeted from (the
+        ``beside`` store's clip of the same name and file), on the robot clip's timeline: (T, J, 3), m, z up, one
+        frame per robot frame at the robot clip's fps (:func:`limmt.view.human.on_timeline`).
+
+        Raises:
+            NotFound: ``index`` is past the store's clips, no ``beside`` store was given, or it holds no clip of
+                that name and file.
+        """
+        with self._lock:
+            self._check_index(index)
+            if self.beside is None:
+                raise NotFound("no human store to show beside the robot: start `limmt view` with --beside HUMAN_STORE")
+            name, file = (str(self.corpus.clip_column(column)[index]) for column in ("name", "file"))
+            frames = int(self.corpus.clip_column("length")[index])
+            rate = float(self.corpus.clip_column("fps")[index])
+            hit = self.beside.find_clip(name, file)
+            if hit is None:
+                raise NotFound(f"robot clip {index} ({name!r} from file {file!r}) has no human source in "
+                               f"{self.beside.path.name}: no clip there has that name and file")
+            motion = self.beside.read_human(hit)
+        positions = on_timeline(motion.positions, motion.fps, rate, frames).astype("<f4")
+        return Frames(positions.tobytes(), positions.shape, rate)
+
     def traces(self, index: int) -> dict[str, Any]:
         """``/api/clip/<index>/traces``: the clip's per-frame Stage I traces (:mod:`limmt.view.traces`), replayed
         now by the physics scorer as it scored the store (with its defaults on an unscored store, which gets no
@@ -246,6 +319,21 @@ class ViewData:
             traces = clip_traces(self._scorer, clip.qpos, clip.fps, worst_window_start_s=start_s,
                                  dropped=keep is not None and not keep)
         return jsonable({"index": index, "name": clip.name, **traces.as_json()})
+
+    def report_html(self) -> bytes:
+        """``/report``: the run's HTML report (self-contained: its figures are embedded), read now, so that a report
+        rebuilt since start-up shows its new state; its path was fixed when the run directory was opened.
+
+        Raises:
+            NotFound: no run directory, no report in it, or the report has been deleted since.
+        """
+        if self.report is None:
+            where = "is no run directory" if self.run_dir is None else "holds no report"
+            raise NotFound(f"no report: {self.run_dir or self.corpus.path} {where} (`limmt apply` writes one)")
+        try:
+            return self.report.read_bytes()
+        except FileNotFoundError:
+            raise NotFound(f"no report: {self.report} has been deleted since `limmt view` started") from None
 
     def _value(self, path: str | None, index: int) -> Any:
         """The clip's value in the column ``path``; None for no column, or one written before the clip was added."""

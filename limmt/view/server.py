@@ -10,6 +10,10 @@ Routes (GET only):
 - ``/api/robot/mesh``: the robot's triangle meshes per body, in the binary layout of :mod:`limmt.view.scene`;
 - ``/api/clip/<index>/poses``: the clip's (T, B, 7) float32 little-endian body poses (position m, quaternion wxyz),
   with ``X-Limmt-Shape: T,B,7`` and ``X-Limmt-Fps`` headers.
+- ``/api/clip/<index>/joints``: a human clip's (T, J, 3) float32 little-endian joint positions (m, z up), with the
+  same headers; ``/api/clip/<index>/beside``: those of a robot clip's human source in the ``--beside`` store, on the
+  robot clip's timeline (404 with a message where that store has none).
+- ``/report``: the HTML report of the run directory opened (its path fixed at start-up), 404 without one.
 
 Nothing else: the request's path is only ever compared with these, never joined to a file path, so no request can
 reach the file system. Errors are JSON ``{"message": ...}``: 400 for a bad request (a ``where`` that does not parse
@@ -42,15 +46,20 @@ ASSETS: dict[str, tuple[str, str]] = {
     "/traces.js": ("traces.js", "text/javascript; charset=utf-8"),
     "/player.js": ("player.js", "text/javascript; charset=utf-8"),
     "/player.css": ("player.css", "text/css; charset=utf-8"),
+    "/skeleton.js": ("skeleton.js", "text/javascript; charset=utf-8"),
 }
 """Route -> (file in ``limmt/view/assets``, content type): every file the server ever sends."""
-_CLIP = re.compile(r"/api/clip/(\d{1,12})(/qpos|/traces|/poses)?")
+_CLIP = re.compile(r"/api/clip/(\d{1,12})(/qpos|/traces|/poses|/joints|/beside)?")
 _SECURITY_HEADERS = {
     "X-Content-Type-Options": "nosniff",
     # The page loads nothing from elsewhere: it works offline, and a clip name can never pull in a script.
     "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; frame-ancestors 'none'",
     "Cache-Control": "no-store",
 }
+# The report is one file with inline style, script and data-URL figures; sandboxed (an origin of its own, no fetch),
+# its script can sort its table but never read the corpus through this server's API.
+_REPORT_POLICY = ("default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'; img-src data:; "
+                  "sandbox allow-scripts; frame-ancestors 'none'")
 
 
 def is_loopback(host: str) -> bool:
@@ -129,10 +138,13 @@ class _Handler(BaseHTTPRequestHandler):
             self._json(data.clips(dict(parse_qsl(split.query, keep_blank_values=True))))
         elif clip is not None and clip.group(2) == "/traces":
             self._json(data.traces(int(clip.group(1))))
+        elif route == "/report":
+            self._send(data.report_html(), "text/html; charset=utf-8", {"Content-Security-Policy": _REPORT_POLICY})
         elif route == "/api/robot/mesh":
             self._send(data.robot_mesh, "application/octet-stream")
         elif clip is not None and clip.group(2):
-            frames = (data.poses if clip.group(2) == "/poses" else data.qpos)(int(clip.group(1)))
+            frames = {"/poses": data.poses, "/qpos": data.qpos, "/joints": data.joints,
+                      "/beside": data.beside_joints}[clip.group(2)](int(clip.group(1)))
             self._send(frames.data, "application/octet-stream",
                        {"X-Limmt-Shape": ",".join(map(str, frames.shape)), "X-Limmt-Fps": repr(frames.fps)})
         elif clip is not None:

@@ -161,3 +161,36 @@ def test_a_browser_filters_to_dropped_clips_and_opens_one(server, tmp_path: Path
             browser.close()
     # The refused filter's 400 is the one error the browser itself logs (a failed fetch); the page reports it.
     assert [problem for problem in problems if "400" not in problem] == []
+
+
+def test_a_run_directory_serves_its_report_at_a_fixed_route(server, store, tmp_path):
+    status, answer = get_json(server, "/report")
+    assert status == 404 and answer["message"] == f"no report: {store} is no run directory (`limmt apply` writes one)"
+    assert get_json(server, "/api/corpus")[1]["report"] is None
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "limmt.lock").write_text(json.dumps({"store": str(store)}))
+    assert ViewData.open(run).report is None  # a run that wrote no report: no link, and /report is 404
+    page = b"<!doctype html><title>run</title><style>p{}</style><p>kept 4 of 6</p><script>sort()</script>"
+    (run / "report.html").write_bytes(page)
+    (run / "limmt.html").write_bytes(b"not the report")
+    with serving(ViewData.open(run)) as served:
+        assert get_json(served, "/api/corpus")[1]["report"] == str(run / "report.html")
+        status, headers, body = get(served, "/report")
+        assert (status, headers["Content-Type"], body) == (200, "text/html; charset=utf-8", page)
+        # Its own inline style and script run, sandboxed: it cannot read the corpus through the API.
+        policy = headers["Content-Security-Policy"]
+        assert "script-src 'unsafe-inline'" in policy and "sandbox allow-scripts" in policy
+        for path in ("/report/", "/report.html", "/report/../limmt.lock", "/report?file=limmt.html", "/limmt.html"):
+            status, _, body = get(served, path)
+            assert body != b"not the report" and (status == 404 or body == page), path
+        (run / "report.html").write_bytes(page + b"<p>rebuilt</p>")  # read at each request: a rebuild shows
+        assert get(served, "/report")[2].endswith(b"<p>rebuilt</p>")
+        (run / "report.html").unlink()
+        status, answer = get_json(served, "/report")
+        assert status == 404 and "has been deleted since" in answer["message"]
+    # A spec's `report.out` names another file: the run's record of its report step says which.
+    (run / "other.html").write_bytes(page)
+    (run / "limmt.lock").write_text(json.dumps({"store": str(store),
+                                                "stages": {"report": {"outputs": {"file": "other.html"}}}}))
+    assert ViewData.open(run).report == run / "other.html"

@@ -17,8 +17,8 @@ from limmt.stages.score.physics import PhysicsScorer
 from limmt.testing import invoke, make_clip, make_corpus, make_human_motion
 from limmt.view.api import ViewData
 from limmt.view.traces import clip_traces
-from tests.report.test_page import CHROMIUM, CHROMIUM_ARGS
-from tests.view.conftest import serving
+from tests.report.test_page import CHROMIUM
+from tests.view.conftest import WEBGL_ARGS, serving
 from tests.view.test_server import get
 
 FPS = 30.0
@@ -148,7 +148,8 @@ def test_a_browser_draws_the_traces_and_a_click_seeks(scored):
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
     problems: list[str] = []
     with serving(ViewData.open(scored)) as server, sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        # With WebGL: the click sends the player to the frame, and the cursor follows the frame the player shows.
+        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=WEBGL_ARGS)
         try:
             page = browser.new_page(viewport={"width": 1200, "height": 900})
             # Only this page's own problems: the player beside it is another module, with tests of its own.
@@ -164,7 +165,7 @@ def test_a_browser_draws_the_traces_and_a_click_seeks(scored):
             box = canvases.first.bounding_box()
             # 90 % across a plot of frames 0 to 149 is frame 134.1: 134.
             canvases.first.click(position={"x": 0.9 * box["width"], "y": box["height"] / 2})
-            # The plots' own listener of limmt:seek writes the frame: the event went out with it.
+            # limmt:seek went out with the frame, the player went there and announced it (limmt:frame), held.
             sync_api.expect(page.locator("#traces-status")).to_contain_text("Frame 134 (4.47 s)")
         finally:
             browser.close()

@@ -2,7 +2,10 @@
 // per body, in the body's frame; layout in limmt/view/scene.py), the clip's body poses from /api/clip/<i>/poses
 // ((T, B, 7): position m, quaternion w,x,y,z, world frame with z up). Each frame draws every body's mesh at its pose
 // with Lambert shading over a floor grid, seen by a camera that follows the root and turns by mouse drag. Plain
-// WebGL, no library. It opens on view.js's `limmt:open` event ({index}) and jumps on `limmt:seek` ({frame}).
+// WebGL, no library. It opens on view.js's `limmt:open` event ({index}), jumps on `limmt:seek` ({frame}) and
+// announces each frame it shows (playing, scrubbed or sought) as `limmt:frame` ({frame}), all on document. A human
+// store's clip is drawn as its skeleton (skeleton.js) from /api/clip/<i>/joints ((T, J, 3) m), and with `--beside` a
+// robot clip's human source (/api/clip/<i>/beside, on the robot clip's timeline) stands beside the robot.
 "use strict";
 
 (() => {
@@ -13,11 +16,14 @@
   const TARGET_HEIGHT = 0.7; // m: the camera looks at the root's ground point raised to about the G1's waist
   const GRID_HALF = 10; // m: the grid reaches this far from the root; it moves with the root in whole metres
   const GRID_STEP = 0.5; // m
+  // m along -y: the human source stands beside the robot, clear of its arms; -y, as the camera starts on the +y side
+  const BESIDE_OFFSET = 1;
 
-  // What is shown: the clip's poses, the frame, and the clock that moves it while playing.
+  // What is shown: the clip's robot poses (null for a human store), its human joints (a human store's clip, or the
+  // beside human; else null), the frame, and the clock that moves it while playing.
   const state = {
-    index: null, poses: null, frames: 0, bodies: 0, fps: 30, frame: 0, time: 0, playing: false, speed: 1,
-    last: null, pendingSeek: null, drawing: false,
+    index: null, poses: null, human: null, loaded: false, frames: 0, bodies: 0, fps: 30, frame: 0, time: 0,
+    playing: false, speed: 1, last: null, pendingSeek: null, drawing: false,
     yaw: 0.6, pitch: 0.25, distance: 2.6, // rad, rad, m: the camera about its target
   };
   let gl = null;
@@ -73,6 +79,7 @@
     uniform mat4 u_view_projection;
     uniform vec3 u_body_position;
     uniform vec4 u_body_quat; // x, y, z, w
+    uniform vec3 u_scale; // a shape's size along its own axes: 1 for the robot's meshes and the floor
     varying vec3 v_normal;
     varying vec4 v_color;
     vec3 rotate(vec4 q, vec3 v) {
@@ -82,7 +89,7 @@
     void main() {
       v_normal = rotate(u_body_quat, a_normal);
       v_color = a_color;
-      gl_Position = u_view_projection * vec4(u_body_position + rotate(u_body_quat, a_position), 1.0);
+      gl_Position = u_view_projection * vec4(u_body_position + rotate(u_body_quat, u_scale * a_position), 1.0);
     }`;
   const FRAGMENT = `
     precision mediump float;
@@ -127,10 +134,10 @@
     if (!gl.getProgramParameter(program, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(program));
     const where = {};
     for (const name of ["a_position", "a_normal", "a_color"]) where[name] = gl.getAttribLocation(program, name);
-    for (const name of ["u_view_projection", "u_body_position", "u_body_quat", "u_light", "u_lit"]) {
+    for (const name of ["u_view_projection", "u_body_position", "u_body_quat", "u_scale", "u_light", "u_lit"]) {
       where[name] = gl.getUniformLocation(program, name);
     }
-    scene = { program, where, bodies: [], floor: floorBuffers() };
+    scene = { program, where, bodies: [], floor: floorBuffers(), skeleton: limmtSkeleton.upload(gl) };
   }
 
   // The floor: a quad and the lines of a grid on z = 0, about the origin; drawn shifted to the root's whole metre.
@@ -173,19 +180,30 @@
     const response = await fetch(url);
     if (!response.ok) {
       const body = await response.json().catch(() => ({}));
-      throw new Error(body.message || `${response.status} ${response.statusText}`);
+      const error = new Error(body.message || `${response.status} ${response.statusText}`);
+      error.status = response.status; // a 404 can be an answer in itself: a robot clip with no human source
+      throw error;
     }
     return response;
   }
 
-  // Whether the store is of a robot (a human store has no robot to draw: the player stays hidden), and if so the
-  // GL set-up and the robot's meshes.
+  // A binary frames answer: its float32 values and the shape and fps its headers give.
+  async function fetchFrames(url) {
+    const response = await fetchOk(url);
+    return {
+      shape: response.headers.get("X-Limmt-Shape").split(",").map(Number),
+      fps: Number(response.headers.get("X-Limmt-Fps")),
+      values: new Float32Array(await response.arrayBuffer()),
+    };
+  }
+
+  // The store's description (/api/corpus), the GL set-up, and a robot store's meshes (a human store's clips are
+  // drawn as skeletons).
   async function prepare() {
     const info = await (await fetchOk("/api/corpus")).json();
-    if (info.kind !== "robot") return false;
     setUpGl();
-    uploadMeshes(await (await fetchOk("/api/robot/mesh")).arrayBuffer());
-    return true;
+    if (info.kind === "robot") uploadMeshes(await (await fetchOk("/api/robot/mesh")).arrayBuffer());
+    return info;
   }
 
   function showMessage(text) {
@@ -193,27 +211,56 @@
     $("player-message").hidden = !text;
   }
 
+  function showNote(text) {
+    $("player-note").textContent = text || "";
+    $("player-note").hidden = !text;
+  }
+
+  // The robot clip's human source from the --beside store and the note saying what is shown; a 404 (that store has
+  // no clip of the robot clip's name and file) leaves the robot alone, with the server's message as the note.
+  async function besideOf(index, info, fps) {
+    try {
+      const frames = await fetchFrames(`/api/clip/${index}/beside`);
+      return { frames, note: `Beside it, ${BESIDE_OFFSET} m to the side (\u2212y): the human clip of the same name and ` +
+        `file in ${info.beside.name}, resampled to this clip's ${fps} fps (linearly between its nearest frames).` };
+    } catch (error) {
+      if (error.status !== 404) throw error;
+      return { frames: null, note: error.message };
+    }
+  }
+
   async function open(index) {
-    state.index = index;
-    state.poses = null;
-    state.pendingSeek = null;
+    Object.assign(state, { index, poses: null, human: null, loaded: false, pendingSeek: null });
+    showNote(null);
     try {
       ready = ready || prepare().catch((error) => {
         ready = null; // a failed set-up is tried again at the next clip
         throw error;
       });
-      if (!(await ready)) return;
+      const info = await ready;
       $("player").hidden = false;
-      const response = await fetchOk(`/api/clip/${index}/poses`);
-      const shape = response.headers.get("X-Limmt-Shape").split(",").map(Number);
-      const fps = Number(response.headers.get("X-Limmt-Fps"));
-      const poses = new Float32Array(await response.arrayBuffer());
-      if (index !== state.index) return; // another clip was opened meanwhile: its poses are the ones to show
-      if (shape[1] !== scene.bodies.length) {
-        throw new Error(`the poses have ${shape[1]} bodies, the robot's meshes ${scene.bodies.length}`);
+      const isHuman = info.kind === "human";
+      const main = await fetchFrames(`/api/clip/${index}/${isHuman ? "joints" : "poses"}`);
+      const beside = !isHuman && info.beside ? await besideOf(index, info, main.fps) : { frames: null, note: null };
+      if (index !== state.index) return; // another clip was opened meanwhile: its frames are the ones to show
+      if (!isHuman && main.shape[1] !== scene.bodies.length) {
+        throw new Error(`the poses have ${main.shape[1]} bodies, the robot's meshes ${scene.bodies.length}`);
+      }
+      const human = isHuman ? main : beside.frames;
+      const parents = human && (isHuman ? info.skeleton : info.beside.skeleton).parents;
+      if (human && human.shape[1] !== parents.length) {
+        throw new Error(`the clip has ${human.shape[1]} joints, the skeleton ${parents.length}`);
       }
       showMessage(null);
-      Object.assign(state, { poses, frames: shape[0], bodies: shape[1], fps, last: null });
+      showNote(beside.note);
+      Object.assign(state, {
+        poses: isHuman ? null : main.values, bodies: isHuman ? 0 : main.shape[1],
+        human: human && {
+          joints: human.values, count: human.shape[1], parents,
+          offset: isHuman ? [0, 0, 0] : [0, -BESIDE_OFFSET, 0],
+        },
+        frames: main.shape[0], fps: main.fps, last: null, loaded: true,
+      });
       $("player-scrub").max = String(state.frames - 1);
       seek(state.pendingSeek === null ? 0 : state.pendingSeek);
       setPlaying(state.pendingSeek === null); // a clip opens playing from its first frame
@@ -233,6 +280,8 @@
     $("player-frame").textContent =
       `frame ${state.frame} / ${state.frames - 1} \u00b7 ${state.time.toFixed(2)} s`;
     requestDraw();
+    // Every way to a frame passes here, so whatever follows the clip (the traces' cursor) hears of each one.
+    document.dispatchEvent(new CustomEvent("limmt:frame", { detail: { frame: state.frame } }));
   }
 
   function setPlaying(playing) {
@@ -243,14 +292,14 @@
   }
 
   function requestDraw() {
-    if (state.drawing || !state.poses) return;
+    if (state.drawing || !state.loaded) return;
     state.drawing = true;
     requestAnimationFrame(tick);
   }
 
   function tick(now) {
     state.drawing = false;
-    if (!state.poses) return; // a clip opened since this frame was asked for: nothing to draw until its poses come
+    if (!state.loaded) return; // a clip opened since this frame was asked for: nothing to draw until its frames come
     if (state.playing) {
       if (state.last !== null) {
         const duration = state.frames / state.fps;
@@ -283,8 +332,16 @@
     gl.enable(gl.DEPTH_TEST);
     gl.useProgram(scene.program);
 
-    const pose = state.poses.subarray(state.frame * state.bodies * 7, (state.frame + 1) * state.bodies * 7);
-    const target = [pose[0], pose[1], TARGET_HEIGHT]; // body 0 is the root
+    gl.uniform3f(where.u_scale, 1, 1, 1); // the skeleton's shapes set their own sizes
+    const { bodies } = state;
+    const pose = state.poses && state.poses.subarray(state.frame * bodies * 7, (state.frame + 1) * bodies * 7);
+    const { human } = state;
+    const joints = human && human.joints.subarray(state.frame * human.count * 3, (state.frame + 1) * human.count * 3);
+    // The camera looks at the robot's root (body 0), a human clip's root (joint 0), or halfway between the robot and
+    // the human beside it, so that both stay in view.
+    const roots = [pose && [pose[0], pose[1]], joints && [joints[0] + human.offset[0], joints[1] + human.offset[1]]]
+      .filter(Boolean);
+    const target = [(roots[0][0] + roots.at(-1)[0]) / 2, (roots[0][1] + roots.at(-1)[1]) / 2, TARGET_HEIGHT];
     const eye = [
       target[0] + state.distance * Math.cos(state.pitch) * Math.cos(state.yaw),
       target[1] + state.distance * Math.cos(state.pitch) * Math.sin(state.yaw),
@@ -301,14 +358,14 @@
     gl.disableVertexAttribArray(where.a_color);
     gl.vertexAttrib3f(where.a_normal, 0, 0, 1);
     gl.uniform1f(where.u_lit, 0);
-    gl.uniform3f(where.u_body_position, Math.round(pose[0]), Math.round(pose[1]), 0);
+    gl.uniform3f(where.u_body_position, Math.round(target[0]), Math.round(target[1]), 0);
     gl.uniform4f(where.u_body_quat, 0, 0, 0, 1);
     gl.enableVertexAttribArray(where.a_position);
     gl.vertexAttrib4f(where.a_color, 0.95, 0.96, 0.97, 1);
     gl.bindBuffer(gl.ARRAY_BUFFER, floor.quad);
     gl.vertexAttribPointer(where.a_position, 3, gl.FLOAT, false, 0, 0);
     gl.drawArrays(gl.TRIANGLE_STRIP, 0, 4);
-    gl.uniform3f(where.u_body_position, Math.round(pose[0]), Math.round(pose[1]), 0.001);
+    gl.uniform3f(where.u_body_position, Math.round(target[0]), Math.round(target[1]), 0.001);
     gl.vertexAttrib4f(where.a_color, 0.7, 0.74, 0.78, 1);
     gl.bindBuffer(gl.ARRAY_BUFFER, floor.lines);
     gl.vertexAttribPointer(where.a_position, 3, gl.FLOAT, false, 0, 0);
@@ -332,6 +389,7 @@
       gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, body.index);
       gl.drawElements(gl.TRIANGLES, body.count, gl.UNSIGNED_INT, 0);
     });
+    if (joints) limmtSkeleton.draw(gl, where, scene.skeleton, joints, human.parents, human.offset);
   }
 
   // The camera turns about the root by dragging and comes nearer or goes further by the wheel.
@@ -363,8 +421,8 @@
   });
   document.addEventListener("limmt:open", (event) => open(event.detail.index));
   document.addEventListener("limmt:seek", (event) => {
-    if (!state.poses) {
-      state.pendingSeek = event.detail.frame; // the clip's poses are on their way: jump when they come
+    if (!state.loaded) {
+      state.pendingSeek = event.detail.frame; // the clip's frames are on their way: jump when they come
       return;
     }
     setPlaying(false); // a trace was clicked to look at that frame: hold it there

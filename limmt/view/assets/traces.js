@@ -1,7 +1,8 @@
 // limmt view: the per-frame traces of what Stage I measured on the chosen clip (/api/clip/<index>/traces), one small
 // line plot per series under the player, with the worst window shaded, the frames that decided a drop marked and the
 // limit a series is judged against dashed. A click on a plot asks the player to go to that frame: a `limmt:seek`
-// event on document with `detail: {frame}`. Text goes in as text, never as markup.
+// event on document with `detail: {frame}`; the cursor follows the frame the player announces (`limmt:frame`), so
+// it moves with playback too. Text goes in as text, never as markup.
 "use strict";
 
 (() => {
@@ -13,7 +14,7 @@
   const plots = document.getElementById("traces-plots");
   let wanted = null; // the clip whose traces were asked for last: an older answer arriving later is dropped
   let shown = null; // the traces on the page
-  let cursor = null; // the frame last sought, drawn on every plot
+  let cursor = null; // the frame the player shows, drawn on every plot
 
   // The smallest and largest of the values that are not null ([null, null] for none); a loop, as spreading a long
   // clip's frames into Math.max overflows the stack.
@@ -62,8 +63,13 @@
     return parts.join("; ") + ". Click a trace to go to that frame.";
   }
 
+  function describeAt() {
+    const at = cursor === null ? "" : `Frame ${cursor} (${(cursor / shown.fps).toFixed(2)} s). `;
+    status.textContent = at + describe(shown);
+  }
+
   function render() {
-    status.textContent = describe(shown);
+    describeAt();
     plots.replaceChildren();
     for (const series of shown.series) {
       const figure = document.createElement("figure");
@@ -165,11 +171,11 @@
   }
 
   document.addEventListener("limmt:open", (event) => open(event.detail.index));
-  // Whoever asked (a plot here, or the player), the plots show where the clip is.
-  document.addEventListener("limmt:seek", (event) => {
-    if (!shown) return;
+  // The player's frame, however it got there; kept while the traces are still on their way, so they open at it.
+  document.addEventListener("limmt:frame", (event) => {
     cursor = event.detail.frame;
-    status.textContent = `Frame ${cursor} (${(cursor / shown.fps).toFixed(2)} s). ` + describe(shown);
+    if (!shown) return;
+    describeAt();
     drawAll();
   });
   window.addEventListener("resize", drawAll);

@@ -128,6 +128,7 @@ async function start() {
     $("summary").textContent = `${info.kind} store (${info.subject}): ${info.clips.toLocaleString()} clips, ` +
       `${info.frames.toLocaleString()} frames` + (info.roles ? ", scored by Stage I" : ", not scored") +
       (info.run_dir ? ` \u2014 run ${info.run_dir}` : "");
+    $("report-link").hidden = !info.report; // a run directory's report, served at /report
     if (info.selection) state.where = `selections/${info.selection}`;
     $("where").value = state.where;
   } catch (error) {
