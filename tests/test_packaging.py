@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import shutil
 import subprocess
@@ -20,8 +21,8 @@ def test_the_wheel_ships_robots_and_the_entry_points(tmp_path):
     source.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source / name)
-    shutil.copytree(ROOT / "limmt", source / "limmt", symlinks=True,
-                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "limmt", source / "limmt", symlinks=True,  # without the extension built in place here
+                    ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyd"))
     shutil.copytree(ROOT / "robots", source / "robots", ignore=shutil.ignore_patterns("__pycache__"))
     build = "import sys, setuptools.build_meta as b; print(b.build_wheel(sys.argv[1]))"
     result = subprocess.run([sys.executable, "-c", build, str(tmp_path)], cwd=source, capture_output=True, text=True)
@@ -34,6 +35,8 @@ def test_the_wheel_ships_robots_and_the_entry_points(tmp_path):
     assert {f"limmt/view/assets/{name}" for name, _ in ASSETS.values()} <= set(names)  # the page of `limmt view`
     text = wheel.read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
     assert "limmt = limmt.__main__:main" in text and "limmt = limmt.testing" in text
+    if importlib.util.find_spec("limmt.formats._crc32c") is not None:  # it compiles here, so the wheel builds it too
+        assert any(re.fullmatch(r"limmt/formats/_crc32c\..*\.(so|pyd)", name) for name in names), names
 
 
 def test_pyproject_comments_speak_of_what_is_there():
