@@ -232,7 +232,7 @@ def main() -> None:
         unchecked = workdir / "unchecked.zarr"
         with legacy_layout():
             write(unchecked, robot, synth)
-        read_through(store_files(unchecked))
+        read_through([*store_files(store), *store_files(unchecked)])  # both warm, whatever the writes evicted
         checked_s, unchecked_s = [], []
         for _ in range(args.repeats + 1):
             checked_s.append(best_of(1, sequential))
