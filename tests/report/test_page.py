@@ -39,10 +39,8 @@ from limmt.stages.score.scorer import Scorer, make_scorer, scorer_roles, stored_
 from limmt.stages.select.ars import adaptive_ratio
 from limmt.stages.select.sampler import SamplerConfig, candidates_of, make_sampler, select_clips
 from limmt.testing import make_clip, make_corpus
+from tests.browser import launched, watch
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 SCREENSHOT = Path("/tmp/limmt-report-screenshot.png")
 
 
@@ -385,20 +383,12 @@ def test_selections_among_valid_or_all_clips_less_a_list_are_rebuilt_as_made(cor
 def browsing(out: Path) -> Iterator[tuple[object, list[str]]]:
     """The page ``out`` open in headless Chromium, from file:// (skipped where Chromium or playwright is absent),
     with the errors its console and scripts report so far."""
-    if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
     problems: list[str] = []
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-        try:
-            page = browser.new_page(viewport={"width": 1200, "height": 900})
-            page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
-            page.on("pageerror", lambda error: problems.append(str(error)))
-            page.goto(out.resolve().as_uri())
-            yield page, problems
-        finally:
-            browser.close()
+    with launched() as browser:
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        watch(page, problems)
+        page.goto(out.resolve().as_uri())
+        yield page, problems
 
 
 def test_a_browser_shows_the_page_without_errors(report, tmp_path):

@@ -15,14 +15,10 @@ from limmt.formats.producer import Producer
 from limmt.testing import make_clip, make_corpus
 from limmt.view.api import ViewData
 from limmt.view.server import ViewServer
-from tests.report.test_page import CHROMIUM_ARGS
 
 KEEP = [True, False, True, False, True, True]
 REASONS = ["", "floor penetration 4.1 cm at 0.5-1.5 s", "", "foot sliding 0.3 m/s at 0.0-1.0 s", "", ""]
 S_PHY = [99.0, 52.5, 97.0, float("nan"), 96.0, 98.5]
-WEBGL_ARGS = [*CHROMIUM_ARGS, "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
-"""Chromium's flags for a page with the player: the report's turn the GPU off, SwiftShader then draws WebGL on the
-CPU."""
 
 
 @pytest.fixture(scope="module")

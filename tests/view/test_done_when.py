@@ -18,8 +18,8 @@ import pytest
 from limmt.formats.corpus import Corpus
 from limmt.testing import invoke
 from limmt.view.api import ViewData
-from tests.report.test_page import CHROMIUM
-from tests.view.conftest import WEBGL_ARGS, serving
+from tests.browser import WEBGL_ARGS, launched, watch
+from tests.view.conftest import serving
 from tests.view.test_scene import READ_CANVAS
 
 SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "limmt-view.png"
@@ -38,21 +38,8 @@ def synthetic(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture
 def browser():
-    if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
-    with sync_api.sync_playwright() as playwright:
-        launched = playwright.chromium.launch(executable_path=str(CHROMIUM), args=WEBGL_ARGS)
-        try:
-            yield launched
-        finally:
-            launched.close()
-
-
-def watch(page, problems: list[str]) -> None:
-    """Collect the page's errors and the console's (a policy violation is one)."""
-    page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
-    page.on("pageerror", lambda error: problems.append(str(error)))
+    with launched(WEBGL_ARGS) as started:
+        yield started
 
 
 def test_a_dropped_clip_scrubbed_to_its_worst_frame_shows_the_robot_name_and_reason(synthetic, browser):

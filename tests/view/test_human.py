@@ -17,7 +17,7 @@ from limmt.testing import invoke, make_clip, make_corpus, make_human_motion
 from limmt.view.api import ViewData
 from limmt.view.human import on_timeline
 from limmt.view.server import ViewServer
-from tests.report.test_page import CHROMIUM, CHROMIUM_ARGS
+from tests.browser import WEBGL_ARGS, launched, watch
 from tests.view.conftest import serving
 from tests.view.test_server import get, get_json
 
@@ -138,49 +138,37 @@ def test_beside_on_the_command_line(stores, monkeypatch):
 
 
 def test_a_browser_draws_a_human_clip_and_a_robot_clip_beside_its_source(human_server, beside_server):
-    if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
-    expect = sync_api.expect
     problems: list[str] = []
+    with launched(WEBGL_ARGS) as browser:
+        from playwright.sync_api import expect
 
-    def console(message: object) -> None:
+        page = browser.new_page(viewport={"width": 1400, "height": 900})
         # A human store has no Stage I traces: that answer's 400 is the traces pane's note, not a problem.
-        if message.type == "error" and not message.location.get("url", "").endswith("/traces"):
-            problems.append(message.text)
+        watch(page, problems, console=lambda message: message.type == "error" and not message.location.get(
+            "url", "").endswith("/traces"))
+        page.goto(human_server.url)
+        page.locator("#clips tbody tr").nth(1).click()
+        expect(page.locator("#player")).to_be_visible()
+        expect(page.locator("#player-play")).to_have_text("Pause")
+        page.click("#player-play")
+        page.focus("#player-scrub")
+        page.keyboard.press("Home")
+        expect(page.locator("#player-frame")).to_have_text("frame 0 / 15 \u00b7 0.00 s")
+        human = page.evaluate(READ_CANVAS)
+        expect(page.locator("#player-message")).to_be_hidden()
 
-    args = [*CHROMIUM_ARGS, "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=args)
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 900})
-            page.on("console", console)
-            page.on("pageerror", lambda error: problems.append(str(error)))
-            page.goto(human_server.url)
-            page.locator("#clips tbody tr").nth(1).click()
-            expect(page.locator("#player")).to_be_visible()
-            expect(page.locator("#player-play")).to_have_text("Pause")
-            page.click("#player-play")
-            page.focus("#player-scrub")
-            page.keyboard.press("Home")
-            expect(page.locator("#player-frame")).to_have_text("frame 0 / 15 \u00b7 0.00 s")
-            human = page.evaluate(READ_CANVAS)
-            expect(page.locator("#player-message")).to_be_hidden()
-
-            page.goto(beside_server.url)
-            page.locator("#clips tbody tr").nth(0).click()
-            expect(page.locator("#player-note")).to_contain_text("Beside it, 1 m to the side (\u2212y): the human clip")
-            page.click("#player-play")
-            beside = page.evaluate(READ_CANVAS)
-            page.locator("#clips tbody tr").nth(2).click()
-            expect(page.locator("#player-note")).to_have_text(
-                "robot clip 2 ('jump' from file 'jump.bvh') has no human source in human.zarr: no clip there has "
-                "that name and file")
-            expect(page.locator("#player-frame")).to_contain_text("/ 19")
-            page.click("#player-play")
-            alone = page.evaluate(READ_CANVAS)
-        finally:
-            browser.close()
+        page.goto(beside_server.url)
+        page.locator("#clips tbody tr").nth(0).click()
+        expect(page.locator("#player-note")).to_contain_text("Beside it, 1 m to the side (\u2212y): the human clip")
+        page.click("#player-play")
+        beside = page.evaluate(READ_CANVAS)
+        page.locator("#clips tbody tr").nth(2).click()
+        expect(page.locator("#player-note")).to_have_text(
+            "robot clip 2 ('jump' from file 'jump.bvh') has no human source in human.zarr: no clip there has "
+            "that name and file")
+        expect(page.locator("#player-frame")).to_contain_text("/ 19")
+        page.click("#player-play")
+        alone = page.evaluate(READ_CANVAS)
     # The beside endpoint's 404 for clip 2 is logged by the browser as a failed load; it is the note above.
     assert [text for text in problems if "404" not in text] == []
     assert human["blue"] > 500 and human["grey"] == 0  # the skeleton's bones and joints, and no robot

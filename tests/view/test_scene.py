@@ -19,7 +19,7 @@ from limmt.robot.spec import load_robot
 from limmt.testing import make_human_motion
 from limmt.view.api import ViewData
 from limmt.view.scene import MESH_FORMAT, body_meshes, encode_meshes
-from tests.report.test_page import CHROMIUM, CHROMIUM_ARGS
+from tests.browser import WEBGL_ARGS, launched, watch
 from tests.view.test_server import get
 
 # A cube as a mesh (8 vertices, 12 faces) on a body away from the origin and turned, beside primitives, a geom in
@@ -164,45 +164,36 @@ def test_a_bad_clip_is_404_and_a_human_store_has_no_robot(server, tmp_path):
 
 
 def test_a_browser_plays_scrubs_and_seeks_the_chosen_clip(server):
-    if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
-    expect = sync_api.expect
     problems: list[str] = []
-    # The report's flags turn the GPU off; SwiftShader then draws WebGL on the CPU.
-    args = [*CHROMIUM_ARGS, "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=args)
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 900})
-            page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
-            page.on("pageerror", lambda error: problems.append(str(error)))
-            page.goto(server.url)
-            page.locator("#clips tbody tr").nth(2).click()
-            expect(page.locator("#player")).to_be_visible()
-            expect(page.locator("#player-play")).to_have_text("Pause")  # a clip opens playing
-            expect(page.locator("#player-frame")).not_to_have_text("frame 0 / 39 \u00b7 0.00 s")  # and it moves
-            page.click("#player-play")
-            expect(page.locator("#player-play")).to_have_text("Play")
-            page.focus("#player-scrub")
-            page.keyboard.press("Home")
-            expect(page.locator("#player-frame")).to_have_text("frame 0 / 39 \u00b7 0.00 s")
-            first = page.evaluate(READ_CANVAS)
-            page.keyboard.press("End")
-            expect(page.locator("#player-frame")).to_have_text("frame 39 / 39 \u00b7 1.30 s")
-            last = page.evaluate(READ_CANVAS)
-            box = page.locator("#player-canvas").bounding_box()
-            page.mouse.move(box["x"] + 100, box["y"] + 100)
-            page.mouse.down()
-            page.mouse.move(box["x"] + 250, box["y"] + 140)
-            page.mouse.up()
-            expect(page.locator("#player-frame")).to_have_text("frame 39 / 39 \u00b7 1.30 s")  # still held there
-            turned = page.evaluate(READ_CANVAS)
-            page.evaluate("document.dispatchEvent(new CustomEvent('limmt:seek', {detail: {frame: 12}}))")
-            expect(page.locator("#player-frame")).to_have_text("frame 12 / 39 \u00b7 0.40 s")
-            expect(page.locator("#player-scrub")).to_have_value("12")
-        finally:
-            browser.close()
+    with launched(WEBGL_ARGS) as browser:
+        from playwright.sync_api import expect
+
+        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        watch(page, problems)
+        page.goto(server.url)
+        page.locator("#clips tbody tr").nth(2).click()
+        expect(page.locator("#player")).to_be_visible()
+        expect(page.locator("#player-play")).to_have_text("Pause")  # a clip opens playing
+        expect(page.locator("#player-frame")).not_to_have_text("frame 0 / 39 \u00b7 0.00 s")  # and it moves
+        page.click("#player-play")
+        expect(page.locator("#player-play")).to_have_text("Play")
+        page.focus("#player-scrub")
+        page.keyboard.press("Home")
+        expect(page.locator("#player-frame")).to_have_text("frame 0 / 39 \u00b7 0.00 s")
+        first = page.evaluate(READ_CANVAS)
+        page.keyboard.press("End")
+        expect(page.locator("#player-frame")).to_have_text("frame 39 / 39 \u00b7 1.30 s")
+        last = page.evaluate(READ_CANVAS)
+        box = page.locator("#player-canvas").bounding_box()
+        page.mouse.move(box["x"] + 100, box["y"] + 100)
+        page.mouse.down()
+        page.mouse.move(box["x"] + 250, box["y"] + 140)
+        page.mouse.up()
+        expect(page.locator("#player-frame")).to_have_text("frame 39 / 39 \u00b7 1.30 s")  # still held there
+        turned = page.evaluate(READ_CANVAS)
+        page.evaluate("document.dispatchEvent(new CustomEvent('limmt:seek', {detail: {frame: 12}}))")
+        expect(page.locator("#player-frame")).to_have_text("frame 12 / 39 \u00b7 0.40 s")
+        expect(page.locator("#player-scrub")).to_have_value("12")
     assert problems == []
     for shot in (first, last):
         assert shot["robot"] > 1000  # the robot's shaded grey, darker than floor and grid, covers the middle

@@ -17,7 +17,7 @@ import pytest
 from limmt.formats.corpus import Corpus
 from limmt.view.api import ViewData
 from limmt.view.server import ASSETS, ViewServer
-from tests.report.test_page import CHROMIUM, CHROMIUM_ARGS
+from tests.browser import launched, watch
 from tests.view.conftest import REASONS, serving
 
 
@@ -130,35 +130,29 @@ def test_methods_other_than_get_are_refused(server):
 
 
 def test_a_browser_filters_to_dropped_clips_and_opens_one(server, tmp_path: Path):
-    if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
     problems: list[str] = []
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-        try:
-            page = browser.new_page(viewport={"width": 1200, "height": 800})
-            page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
-            page.on("pageerror", lambda error: problems.append(str(error)))
-            page.goto(server.url)
-            rows = page.locator("#clips tbody tr")
-            # Locator expectations, not wait_for_function: the page's policy forbids evaluating strings as script.
-            sync_api.expect(rows).to_have_count(6)
-            page.fill("#where", "keep == false")
-            page.click("#filter button[type=submit]")
-            sync_api.expect(rows).to_have_count(2)
-            sync_api.expect(page.locator("#range")).to_have_text("clips 1\u20132 of 2 matching (6 in all)")
-            rows.nth(1).click()
-            sync_api.expect(page.locator("#clip-name")).to_have_text("clip_3")
-            sync_api.expect(page.locator("#clip-reason")).to_have_text(f"Dropped: {REASONS[3]}")
-            page.click("#clips thead th:has-text('s_phy')")
-            sync_api.expect(page.locator("#clips thead th[aria-sort=ascending]")).to_have_text("s_phy")
-            page.fill("#where", "s_phy >")
-            page.click("#filter button[type=submit]")
-            sync_api.expect(page.locator("#error")).to_contain_text("invalid syntax")
-            page.screenshot(path=tmp_path / "view.png", full_page=True)
-        finally:
-            browser.close()
+    with launched() as browser:
+        from playwright.sync_api import expect
+
+        page = browser.new_page(viewport={"width": 1200, "height": 800})
+        watch(page, problems)
+        page.goto(server.url)
+        rows = page.locator("#clips tbody tr")
+        # Locator expectations, not wait_for_function: the page's policy forbids evaluating strings as script.
+        expect(rows).to_have_count(6)
+        page.fill("#where", "keep == false")
+        page.click("#filter button[type=submit]")
+        expect(rows).to_have_count(2)
+        expect(page.locator("#range")).to_have_text("clips 1\u20132 of 2 matching (6 in all)")
+        rows.nth(1).click()
+        expect(page.locator("#clip-name")).to_have_text("clip_3")
+        expect(page.locator("#clip-reason")).to_have_text(f"Dropped: {REASONS[3]}")
+        page.click("#clips thead th:has-text('s_phy')")
+        expect(page.locator("#clips thead th[aria-sort=ascending]")).to_have_text("s_phy")
+        page.fill("#where", "s_phy >")
+        page.click("#filter button[type=submit]")
+        expect(page.locator("#error")).to_contain_text("invalid syntax")
+        page.screenshot(path=tmp_path / "view.png", full_page=True)
     # The refused filter's 400 is the one error the browser itself logs (a failed fetch); the page reports it.
     assert [problem for problem in problems if "400" not in problem] == []
 

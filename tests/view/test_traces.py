@@ -17,8 +17,8 @@ from limmt.stages.score.physics import PhysicsScorer
 from limmt.testing import invoke, make_clip, make_corpus, make_human_motion
 from limmt.view.api import ViewData
 from limmt.view.traces import clip_traces
-from tests.report.test_page import CHROMIUM
-from tests.view.conftest import WEBGL_ARGS, serving
+from tests.browser import WEBGL_ARGS, launched, watch
+from tests.view.conftest import serving
 from tests.view.test_server import get
 
 FPS = 30.0
@@ -143,30 +143,23 @@ def test_an_unscored_store_has_traces_without_a_window_and_a_human_store_none(tm
 
 
 def test_a_browser_draws_the_traces_and_a_click_seeks(scored):
-    if not CHROMIUM.exists():
-        pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is a dev extra")
     problems: list[str] = []
-    with serving(ViewData.open(scored)) as server, sync_api.sync_playwright() as playwright:
-        # With WebGL: the click sends the player to the frame, and the cursor follows the frame the player shows.
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=WEBGL_ARGS)
-        try:
-            page = browser.new_page(viewport={"width": 1200, "height": 900})
-            # Only this page's own problems: the player beside it is another module, with tests of its own.
-            page.on("console", lambda message: problems.append(message.text)
-                    if message.type == "error" and "traces" in message.text else None)
-            page.on("pageerror", lambda error: problems.append(error.stack)
-                    if "traces.js" in (error.stack or "") else None)
-            page.goto(server.url)
-            page.locator("#clips tbody tr").nth(1).click()
-            canvases = page.locator("#traces canvas")
-            sync_api.expect(canvases).to_have_count(8)
-            sync_api.expect(page.locator("#traces-status")).to_contain_text("worst window")
-            box = canvases.first.bounding_box()
-            # 90 % across a plot of frames 0 to 149 is frame 134.1: 134.
-            canvases.first.click(position={"x": 0.9 * box["width"], "y": box["height"] / 2})
-            # limmt:seek went out with the frame, the player went there and announced it (limmt:frame), held.
-            sync_api.expect(page.locator("#traces-status")).to_contain_text("Frame 134 (4.47 s)")
-        finally:
-            browser.close()
+    # With WebGL: the click sends the player to the frame, and the cursor follows the frame the player shows.
+    with serving(ViewData.open(scored)) as server, launched(WEBGL_ARGS) as browser:
+        from playwright.sync_api import expect
+
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        # Only this page's own problems: the player beside it is another module, with tests of its own.
+        watch(page, problems, console=lambda message: message.type == "error" and "traces" in message.text,
+              error=lambda error: "traces.js" in (error.stack or ""))
+        page.goto(server.url)
+        page.locator("#clips tbody tr").nth(1).click()
+        canvases = page.locator("#traces canvas")
+        expect(canvases).to_have_count(8)
+        expect(page.locator("#traces-status")).to_contain_text("worst window")
+        box = canvases.first.bounding_box()
+        # 90 % across a plot of frames 0 to 149 is frame 134.1: 134.
+        canvases.first.click(position={"x": 0.9 * box["width"], "y": box["height"] / 2})
+        # limmt:seek went out with the frame, the player went there and announced it (limmt:frame), held.
+        expect(page.locator("#traces-status")).to_contain_text("Frame 134 (4.47 s)")
     assert problems == []
